@@ -1,0 +1,147 @@
+//! Calibration: the factor from a file's pixel values to luminance in cd/m² (MODEL.md §1).
+//!
+//! The model is absolute, so the first of these that applies sets the scale: the user (`scale`, or the scene's
+//! log-average luminance), the file's metadata (Radiance `EXPOSURE`, OpenEXR `whiteLuminance`), the default.
+
+use crate::colour;
+use crate::frame::Frame;
+use crate::ModelError;
+
+/// Radiance's luminous efficacy, 179 lm/W: cd/m² per unit of a Radiance file, and the default for any file.
+pub const RADIANCE_EFFICACY: f32 = 179.0;
+
+/// What the user asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum UserCalibration {
+    /// Nothing: use the file's metadata or the default.
+    #[default]
+    None,
+    /// cd/m² per unit.
+    Scale(f32),
+    /// Scale so that the scene's log-average photopic luminance is this many cd/m².
+    SceneLuminance(f32),
+}
+
+/// What the file says about its units.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct FileCalibration {
+    /// The product of a Radiance file's `EXPOSURE=` lines (pixel = radiance × exposure).
+    pub rgbe_exposure: Option<f64>,
+    /// OpenEXR `whiteLuminance`: cd/m² of RGB (1, 1, 1).
+    pub exr_white_luminance: Option<f32>,
+}
+
+/// Where the scale came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CalibrationSource {
+    /// The user's `--scale`.
+    UserScale,
+    /// The user's `--scene-luminance`.
+    UserSceneLuminance,
+    /// Radiance `EXPOSURE` header: 179 / exposure.
+    RgbeExposure,
+    /// OpenEXR `whiteLuminance` attribute.
+    ExrWhiteLuminance,
+    /// 179 cd/m² per unit (Radiance's convention).
+    Default,
+}
+
+impl std::fmt::Display for CalibrationSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::UserScale => "--scale",
+            Self::UserSceneLuminance => "--scene-luminance",
+            Self::RgbeExposure => "RGBE EXPOSURE header (179 / exposure)",
+            Self::ExrWhiteLuminance => "EXR whiteLuminance attribute",
+            Self::Default => "default (179 cd/m² per unit)",
+        })
+    }
+}
+
+/// The resolved calibration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Calibration {
+    /// cd/m² per unit of the file.
+    pub scale: f32,
+    /// Where it came from.
+    pub source: CalibrationSource,
+}
+
+/// Log-average photopic luminance `exp(mean(ln Y))` over the pixels with `Y > 0`, in the frame's units;
+/// `None` if no pixel is positive.
+pub fn log_average(frame: &Frame) -> Option<f32> {
+    let (sum, count) = frame
+        .pixels()
+        .iter()
+        .map(|&p| colour::photopic(p))
+        .filter(|y| *y > 0.0 && y.is_finite())
+        .fold((0.0f64, 0usize), |(s, c), y| (s + f64::from(y).ln(), c + 1));
+    (count > 0).then(|| (sum / count as f64).exp() as f32)
+}
+
+/// Resolve the scale in MODEL.md §1's order. `frame` (working-space RGB, file units) is needed for
+/// [`UserCalibration::SceneLuminance`] only.
+pub fn resolve(user: UserCalibration, file: FileCalibration, frame: &Frame) -> Result<Calibration, ModelError> {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    match user {
+        UserCalibration::Scale(s) if positive(s.into()) => {
+            return Ok(Calibration { scale: s, source: CalibrationSource::UserScale })
+        }
+        UserCalibration::Scale(s) => return Err(ModelError::invalid("scale", s, "must be > 0")),
+        UserCalibration::SceneLuminance(l) if positive(l.into()) => {
+            let avg = log_average(frame).ok_or_else(|| {
+                ModelError::InvalidFrame("no pixel has a positive luminance to average".into())
+            })?;
+            return Ok(Calibration { scale: l / avg, source: CalibrationSource::UserSceneLuminance });
+        }
+        UserCalibration::SceneLuminance(l) => {
+            return Err(ModelError::invalid("scene luminance", l, "must be > 0 cd/m²"))
+        }
+        UserCalibration::None => {}
+    }
+    if let Some(e) = file.rgbe_exposure.filter(|e| positive(*e)) {
+        return Ok(Calibration {
+            scale: (f64::from(RADIANCE_EFFICACY) / e) as f32,
+            source: CalibrationSource::RgbeExposure,
+        });
+    }
+    if let Some(w) = file.exr_white_luminance.filter(|w| positive(f64::from(*w))) {
+        return Ok(Calibration { scale: w, source: CalibrationSource::ExrWhiteLuminance });
+    }
+    Ok(Calibration { scale: RADIANCE_EFFICACY, source: CalibrationSource::Default })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grey(values: &[f32]) -> Frame {
+        Frame::new(values.len(), 1, values.iter().map(|&v| [v; 3]).collect()).unwrap()
+    }
+
+    #[test]
+    fn precedence_user_then_file_then_default() {
+        let f = grey(&[1.0, 4.0]);
+        let both = FileCalibration { rgbe_exposure: Some(2.0), exr_white_luminance: Some(80.0) };
+        let r = resolve(UserCalibration::Scale(3.0), both, &f).unwrap();
+        assert_eq!((r.scale, r.source), (3.0, CalibrationSource::UserScale));
+        let r = resolve(UserCalibration::None, both, &f).unwrap();
+        assert_eq!((r.scale, r.source), (89.5, CalibrationSource::RgbeExposure));
+        let exr = FileCalibration { rgbe_exposure: None, exr_white_luminance: Some(80.0) };
+        let r = resolve(UserCalibration::None, exr, &f).unwrap();
+        assert_eq!((r.scale, r.source), (80.0, CalibrationSource::ExrWhiteLuminance));
+        let r = resolve(UserCalibration::None, FileCalibration::default(), &f).unwrap();
+        assert_eq!((r.scale, r.source), (179.0, CalibrationSource::Default));
+    }
+
+    #[test]
+    fn scene_luminance_sets_the_log_average() {
+        // Log-average of 1 and 4 is 2 (ignoring the black pixel); 50 cd/m² wanted -> 25 per unit.
+        let f = grey(&[1.0, 4.0, 0.0]);
+        assert!((log_average(&f).unwrap() - 2.0).abs() < 1e-5);
+        let r = resolve(UserCalibration::SceneLuminance(50.0), FileCalibration::default(), &f).unwrap();
+        assert!((r.scale - 25.0).abs() < 1e-3 && r.source == CalibrationSource::UserSceneLuminance);
+        assert!(resolve(UserCalibration::SceneLuminance(50.0), FileCalibration::default(), &grey(&[0.0])).is_err());
+        assert!(resolve(UserCalibration::Scale(-1.0), FileCalibration::default(), &f).is_err());
+    }
+}

@@ -1,0 +1,168 @@
+//! The display: inverse response for the viewer of the display, colour, and the SDR highlight shoulder
+//! (Ledda et al. 2004, section 4.4, Eq. 12-13; MODEL.md §6).
+
+use crate::photoreceptor::{relayed_luminance, Receptor};
+use crate::ModelError;
+
+/// Default display adaptation level `L_da` in cd/m²: the paper uses "a value between 30 and 50" (after Eq. 13).
+pub const DEFAULT_ADAPTATION: f32 = 40.0;
+
+/// Default peak luminance of an SDR display, cd/m² (MODEL.md §6).
+pub const DEFAULT_PEAK: f32 = 100.0;
+
+/// Default knee of the highlight shoulder, as a fraction of the display peak (MODEL.md §6).
+pub const DEFAULT_KNEE: f32 = 0.75;
+
+/// What an SDR output does with display luminance above its peak.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Highlights {
+    /// A smooth shoulder above the knee, asymptotic to the peak ([`shoulder`]).
+    #[default]
+    Shoulder,
+    /// The bare model: everything above the peak is clipped.
+    Clip,
+}
+
+/// The viewer of the display.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Display {
+    /// Adaptation level `L_da` of the viewer of the display, cd/m².
+    pub adaptation: f32,
+    /// Peak luminance of the display, cd/m² (SDR output divides by it).
+    pub peak: f32,
+    /// What SDR output does above the peak.
+    pub highlights: Highlights,
+    /// Knee of the shoulder as a fraction of the peak, in (0, 1).
+    pub knee: f32,
+}
+
+impl Default for Display {
+    fn default() -> Self {
+        Self {
+            adaptation: DEFAULT_ADAPTATION,
+            peak: DEFAULT_PEAK,
+            highlights: Highlights::Shoulder,
+            knee: DEFAULT_KNEE,
+        }
+    }
+}
+
+impl Display {
+    /// Check the parameters.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let positive = |v: f32| v.is_finite() && v > 0.0;
+        if !positive(self.adaptation) {
+            return Err(ModelError::invalid("display adaptation", self.adaptation, "must be > 0 cd/m²"));
+        }
+        if !positive(self.peak) {
+            return Err(ModelError::invalid("display peak", self.peak, "must be > 0 cd/m²"));
+        }
+        if !(self.knee > 0.0 && self.knee < 1.0) {
+            return Err(ModelError::invalid("knee", self.knee, "must lie in (0, 1)"));
+        }
+        Ok(())
+    }
+
+    /// `sigma_disp`: the cones' half-saturation of the display viewer, Eq. (4) at `L_da` (text after Eq. 13).
+    pub fn sigma(&self) -> f32 {
+        Receptor::CONE.half_saturation(self.adaptation)
+    }
+
+    /// Display luminance (cd/m²) to a display-relative linear value in [0, 1] for an SDR encoder: divide by the
+    /// peak, then the shoulder or the clip.
+    pub fn to_sdr(&self, rgb: [f32; 3]) -> [f32; 3] {
+        let v = rgb.map(|c| (c / self.peak).max(0.0));
+        match self.highlights {
+            Highlights::Clip => v.map(|c| c.min(1.0)),
+            Highlights::Shoulder => {
+                let m = v[0].max(v[1]).max(v[2]);
+                if m <= self.knee {
+                    v
+                } else {
+                    let k = shoulder(m, self.knee) / m;
+                    v.map(|c| (c * k).min(1.0))
+                }
+            }
+        }
+    }
+}
+
+/// The highlight shoulder of MODEL.md §6: identity up to the knee `k`, then
+/// `k + (1 - k) (1 - exp(-(v - k) / (1 - k)))`, continuous with a continuous first derivative at the knee and
+/// asymptotic to 1. It is applied to the largest channel and the pixel scaled by the same factor, so hue is kept.
+#[inline]
+pub fn shoulder(v: f32, k: f32) -> f32 {
+    if v <= k {
+        v
+    } else {
+        k + (1.0 - k) * (1.0 - (-(v - k) / (1.0 - k)).exp())
+    }
+}
+
+/// Ledda et al. 2004, Eq. (12), (13) and the colour rule after them, for one pixel:
+/// `RGB_out = RGB_in * (Y_coneO / Y) + Y_rodO`, display luminance in cd/m².
+///
+/// With the closed form of the inverse response (MODEL.md §4), `Y_coneO / Y = mes * sigma_disp / sigma_cone`
+/// and `Y_rodO = (1 - mes) * sigma_disp * Y' / sigma_rod`: the rods add achromatic light, so colour fades in the
+/// dark. `rgb` is the scene pixel in cd/m², `y_rod` its scotopic luminance.
+#[inline]
+pub fn display_pixel(
+    rgb: [f32; 3],
+    y_rod: f32,
+    sigma_cone: f32,
+    sigma_rod: f32,
+    mes: f32,
+    sigma_disp: f32,
+) -> [f32; 3] {
+    let cone_gain = mes * relayed_luminance(1.0, sigma_cone, sigma_disp);
+    let rod = (1.0 - mes) * relayed_luminance(y_rod, sigma_rod, sigma_disp);
+    rgb.map(|c| c * cone_gain + rod)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shoulder_is_smooth_and_bounded() {
+        let k = 0.75;
+        assert_eq!(shoulder(0.5, k), 0.5);
+        let eps = 1e-3;
+        let slope = (shoulder(k + eps, k) - shoulder(k, k)) / eps;
+        assert!((slope - 1.0).abs() < 3e-3, "C1 at the knee: {slope}");
+        // By hand: v = 1.25, k = 0.75: 0.75 + 0.25 (1 - e^-2) = 0.966166.
+        assert!((shoulder(1.25, k) - 0.966_166).abs() < 1e-5);
+        assert!(shoulder(1e6, k) <= 1.0);
+        let mut last = 0.0;
+        for i in 0..1000 {
+            let s = shoulder(i as f32 * 0.01, k);
+            assert!(s >= last);
+            last = s;
+        }
+    }
+
+    #[test]
+    fn sdr_keeps_hue_under_the_shoulder() {
+        let d = Display::default();
+        let out = d.to_sdr([200.0, 100.0, 50.0]);
+        assert!(out[0] < 1.0 && out[0] > d.knee);
+        assert!((out[1] / out[0] - 0.5).abs() < 1e-5 && (out[2] / out[0] - 0.25).abs() < 1e-5);
+        let clip = Display { highlights: Highlights::Clip, ..d };
+        assert_eq!(clip.to_sdr([200.0, 50.0, -1.0]), [1.0, 0.5, 0.0]);
+    }
+
+    #[test]
+    fn fully_photopic_pixel_at_its_adaptation_level_shows_at_the_display_level() {
+        // Y = I_A = L_da: sigma_cone = sigma_disp, so Y_out = Y (MODEL.md §6: "a region at L_da shows at L_da").
+        let d = Display::default();
+        let sigma = Receptor::CONE.half_saturation(40.0);
+        let out = display_pixel([40.0; 3], 0.0, sigma, 1.0, 1.0, d.sigma());
+        assert!(out.iter().all(|v| (v - 40.0).abs() < 1e-3), "{out:?}");
+    }
+
+    #[test]
+    fn scotopic_pixel_is_grey() {
+        let out = display_pixel([0.001, 0.0002, 0.0001], 0.0005, 1.0, 0.1, 0.0, 74.3);
+        assert!(out[0] == out[1] && out[1] == out[2] && out[0] > 0.0);
+    }
+}

@@ -1,0 +1,229 @@
+//! The fast strategy: a bilateral grid over `(x, y, ln I)` (Paris and Durand 2006; Chen, Paris and Durand 2007).
+//!
+//! Each pixel is splatted with trilinear weights into a coarse 3-D grid of homogeneous values `(w I, w)`; the grid
+//! is convolved with the range kernel along `ln I` and a Gaussian in x and y; each pixel then reads back
+//! `sum(w I) / sum(w)` by trilinear interpolation at its own `(x, y, ln I)`. The cost is O(N) plus the grid.
+//!
+//! Because Eq. (10)'s relative kernel depends only on `d = ln(I_p / I_s)` ([`BilateralKernel::range_weight_log`]),
+//! the range convolution uses the printed kernel itself, not a Gaussian stand-in. The range axis is sampled at
+//! `sigma_g / 4` (a coarser sampling showed blocky plateaus on smooth ceilings), space at `sigma_s / 2`, and the
+//! widening by the two tent interpolations (variance 1/3 cell² per axis) is taken out of the blur widths.
+//! Error against [`super::Exact`] on real photographs: see the tests in `tests/fast_vs_exact.rs`.
+
+use super::{AdaptationFilter, BilateralKernel, Exact};
+use crate::frame::Plane;
+use crate::schedule;
+use rayon::prelude::*;
+
+/// Below this spatial sigma (pixels) the exact filter is cheap (a 13×13 window at most) and is used instead.
+const MIN_GRID_SIGMA_S: f32 = 2.0;
+
+/// Range kernel taps are kept down to this weight relative to the centre.
+const RANGE_TAP_CUTOFF: f32 = 1e-5;
+
+/// At most this many grid cells (8 bytes each) are allocated; a finer grid would be coarsened spatially to fit.
+const MAX_CELLS: usize = 1 << 26;
+
+/// The bilateral grid; the default samples space at `sigma_s / 2` and range at `sigma_g / 4`.
+#[derive(Clone, Copy, Debug)]
+pub struct BilateralGrid {
+    /// Grid cells per `sigma_s` in x and y.
+    pub spatial_samples_per_sigma: f32,
+    /// Grid cells per `sigma_g` along `ln I`.
+    pub range_samples_per_sigma: f32,
+}
+
+impl Default for BilateralGrid {
+    fn default() -> Self {
+        Self { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 4.0 }
+    }
+}
+
+/// Trilinear position of a coordinate on an axis of `last` cells: the lower cell (at most `last - 2`, so the
+/// upper one exists) and the weight of the upper one.
+#[inline]
+fn cell(coord: f32, last: usize) -> (usize, f32) {
+    let c = coord.max(0.0);
+    let i = (c.floor() as usize).min(last.saturating_sub(2));
+    (i, (c - i as f32).clamp(0.0, 1.0))
+}
+
+struct Layout {
+    gw: usize,
+    gh: usize,
+    gz: usize,
+    cell_px: f32,
+    cell_z: f32,
+    z_min: f32,
+}
+
+impl Layout {
+    fn index(&self, gx: usize, gy: usize, gz: usize) -> usize {
+        (gy * self.gw + gx) * self.gz + gz
+    }
+}
+
+impl AdaptationFilter for BilateralGrid {
+    fn name(&self) -> &'static str {
+        "grid"
+    }
+
+    fn filter(&self, luminance: &Plane, kernel: &BilateralKernel) -> Plane {
+        if kernel.sigma_s < MIN_GRID_SIGMA_S {
+            return Exact.filter(luminance, kernel);
+        }
+        let (w, h) = (luminance.width(), luminance.height());
+        let ln: Vec<f32> = schedule::map(luminance.values(), |v| v.max(f32::MIN_POSITIVE).ln());
+        let (z_min, z_max) = ln.iter().fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
+
+        let cell_z = kernel.sigma_g_relative / self.range_samples_per_sigma;
+        let gz = ((z_max - z_min) / cell_z).floor() as usize + 2;
+        let mut cell_px = kernel.sigma_s / self.spatial_samples_per_sigma;
+        let extent = |c: f32, n: usize| ((n - 1) as f32 / c).floor() as usize + 2;
+        while extent(cell_px, w) * extent(cell_px, h) * gz > MAX_CELLS {
+            cell_px *= 1.25;
+        }
+        let layout = Layout { gw: extent(cell_px, w), gh: extent(cell_px, h), gz, cell_px, cell_z, z_min };
+
+        let mut grid = splat(luminance.values(), &ln, w, &layout);
+        blur_range(&mut grid, &layout, kernel);
+        // Spatial Gaussian in cells, narrowed by the splat and slice tents (variance 1/6 cell² each).
+        let sigma_cells = kernel.sigma_s / layout.cell_px;
+        let sigma_blur = (sigma_cells * sigma_cells - 1.0 / 3.0).max(0.25).sqrt();
+        blur_space(&mut grid, &layout, &gaussian_taps(sigma_blur));
+
+        let mut out = vec![0.0f32; w * h];
+        schedule::for_each_row(&mut out, w, |y, row| {
+            for (x, o) in row.iter_mut().enumerate() {
+                let i = y * w + x;
+                *o = slice(&grid, &layout, x, y, ln[i]).unwrap_or(luminance.values()[i]);
+            }
+        });
+        Plane::new(w, h, out).expect("same size as the input")
+    }
+}
+
+fn splat(values: &[f32], ln: &[f32], w: usize, l: &Layout) -> Vec<[f32; 2]> {
+    let mut grid = vec![[0.0f32; 2]; l.gw * l.gh * l.gz];
+    for (i, (&v, &z)) in values.iter().zip(ln).enumerate() {
+        let (x, y) = (i % w, i / w);
+        let (gx, tx) = cell(x as f32 / l.cell_px, l.gw);
+        let (gy, ty) = cell(y as f32 / l.cell_px, l.gh);
+        let (gz, tz) = cell((z - l.z_min) / l.cell_z, l.gz);
+        for (dy, wy) in [(0, 1.0 - ty), (1, ty)] {
+            for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
+                let base = l.index(gx + dx, gy + dy, gz);
+                let wxy = wx * wy;
+                for (dz, wz) in [(0, 1.0 - tz), (1, tz)] {
+                    let c = &mut grid[base + dz];
+                    let weight = wxy * wz;
+                    c[0] += weight * v;
+                    c[1] += weight;
+                }
+            }
+        }
+    }
+    grid
+}
+
+/// Convolve every `ln I` line with the range kernel of Eq. (10): the cell at `z_s` gathers the cells at `z_p`
+/// with weight `g(z_p - z_s)`.
+fn blur_range(grid: &mut [[f32; 2]], l: &Layout, kernel: &BilateralKernel) {
+    // Undo the widening of the two tents along z (variance cell_z²/3) by evaluating the kernel slightly narrower.
+    let sg = kernel.sigma_g_relative;
+    let narrow = sg / (sg * sg - l.cell_z * l.cell_z / 3.0).max(sg * sg * 0.25).sqrt();
+    let tap = |k: i64| kernel.range_weight_log(k as f32 * l.cell_z * narrow);
+    let reach = |dir: i64| {
+        (1..).take_while(|&k| k < l.gz as i64 && tap(dir * k) > RANGE_TAP_CUTOFF).last().unwrap_or(0)
+    };
+    let (below, above) = (reach(-1), reach(1));
+    let taps: Vec<f32> = (-below..=above).map(tap).collect();
+    grid.par_chunks_mut(l.gz).for_each_init(
+        || vec![[0.0f32; 2]; l.gz],
+        |line_copy, line| {
+            let Some(first) = line.iter().position(|c| c[1] > 0.0) else { return };
+            let last = line.iter().rposition(|c| c[1] > 0.0).unwrap_or(first);
+            line_copy.copy_from_slice(line);
+            let n = l.gz as i64;
+            // Only cells within reach of an occupied one can become non-zero.
+            let lo = (first as i64 - above).max(0);
+            let hi = (last as i64 + below).min(n - 1);
+            for j in lo..=hi {
+                let (i0, i1) = ((j - below).max(first as i64), (j + above).min(last as i64));
+                let mut acc = [0.0f32; 2];
+                for i in i0..=i1 {
+                    let t = taps[(i - j + below) as usize];
+                    let c = line_copy[i as usize];
+                    acc[0] += t * c[0];
+                    acc[1] += t * c[1];
+                }
+                line[j as usize] = acc;
+            }
+        },
+    );
+}
+
+fn gaussian_taps(sigma: f32) -> Vec<f32> {
+    let r = (3.0 * sigma).ceil() as i64;
+    (-r..=r).map(|k| (-(k * k) as f32 / (2.0 * sigma * sigma)).exp()).collect()
+}
+
+/// Separable Gaussian over x, then y, of the whole grid (zero outside it: nothing is there).
+fn blur_space(grid: &mut Vec<[f32; 2]>, l: &Layout, taps: &[f32]) {
+    let r = (taps.len() / 2) as i64;
+    let row_len = l.gw * l.gz;
+    // Along x, within each grid row.
+    grid.par_chunks_mut(row_len).for_each_init(
+        || vec![[0.0f32; 2]; row_len],
+        |row, copy| {
+            copy.copy_from_slice(row);
+            for gx in 0..l.gw as i64 {
+                let out = &mut row[gx as usize * l.gz..(gx as usize + 1) * l.gz];
+                out.iter_mut().for_each(|c| *c = [0.0; 2]);
+                for k in (-r).max(-gx)..=r.min(l.gw as i64 - 1 - gx) {
+                    let t = taps[(k + r) as usize];
+                    let src = &copy[(gx + k) as usize * l.gz..(gx + k + 1) as usize * l.gz];
+                    for (o, s) in out.iter_mut().zip(src) {
+                        o[0] += t * s[0];
+                        o[1] += t * s[1];
+                    }
+                }
+            }
+        },
+    );
+    // Along y, row by row from an unchanged copy.
+    let src = grid.clone();
+    grid.par_chunks_mut(row_len).enumerate().for_each(|(gy, out)| {
+        out.iter_mut().for_each(|c| *c = [0.0; 2]);
+        let gy = gy as i64;
+        for k in (-r).max(-gy)..=r.min(l.gh as i64 - 1 - gy) {
+            let t = taps[(k + r) as usize];
+            let s = &src[(gy + k) as usize * row_len..(gy + k + 1) as usize * row_len];
+            for (o, s) in out.iter_mut().zip(s) {
+                o[0] += t * s[0];
+                o[1] += t * s[1];
+            }
+        }
+    });
+}
+
+/// Trilinear read of `sum(w I) / sum(w)` at pixel `(x, y)` with `ln I = z`; `None` where the grid holds no weight.
+#[inline]
+fn slice(grid: &[[f32; 2]], l: &Layout, x: usize, y: usize, z: f32) -> Option<f32> {
+    let (gx, tx) = cell(x as f32 / l.cell_px, l.gw);
+    let (gy, ty) = cell(y as f32 / l.cell_px, l.gh);
+    let (gz, tz) = cell((z - l.z_min) / l.cell_z, l.gz);
+    let mut acc = [0.0f32; 2];
+    for (dy, wy) in [(0, 1.0 - ty), (1, ty)] {
+        for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
+            let base = l.index(gx + dx, gy + dy, gz);
+            for (dz, wz) in [(0, 1.0 - tz), (1, tz)] {
+                let c = grid[base + dz];
+                let weight = wx * wy * wz;
+                acc[0] += weight * c[0];
+                acc[1] += weight * c[1];
+            }
+        }
+    }
+    (acc[1] > 1e-30).then(|| acc[0] / acc[1])
+}

@@ -1,0 +1,86 @@
+//! Local adaptation: the adaptation luminance `I_A(x, y)` of cones and rods from the bilateral filter
+//! (Ledda et al. 2004, section 4.2, Eq. 8-10; MODEL.md §3).
+
+use crate::colour;
+use crate::filter::{AdaptationFilter, BilateralKernel};
+use crate::frame::{Frame, Plane};
+use crate::schedule;
+use crate::ModelError;
+
+/// `sigma_g / I_s` of Eq. (10): "good results with a wide range of input images for sigma_g = 0.15 * I_s".
+pub const SIGMA_G_RELATIVE: f32 = 0.15;
+
+/// Default spatial sigma as a fraction of the larger image side: 0.02 (Durand and Dorsey 2002's choice for the same
+/// filter; the paper gives none, MODEL.md §3).
+pub const SIGMA_S_RELATIVE: f32 = 0.02;
+
+/// Luminances below this (cd/m²) are raised to it before filtering: the relative range kernel of Eq. (10) needs
+/// `I > 0`, and 10^-6 cd/m² is the bottom of human vision (paper, section 1). It never reaches the output colour.
+pub const LUMINANCE_FLOOR: f32 = 1e-6;
+
+/// Width of the spatial Gaussian of Eq. (8).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SpatialSigma {
+    /// A fraction of the larger image side.
+    Relative(f32),
+    /// Pixels.
+    Pixels(f32),
+}
+
+impl Default for SpatialSigma {
+    fn default() -> Self {
+        Self::Relative(SIGMA_S_RELATIVE)
+    }
+}
+
+impl SpatialSigma {
+    /// The sigma in pixels for an image of `width` × `height`.
+    pub fn pixels(&self, width: usize, height: usize) -> f32 {
+        match *self {
+            Self::Relative(f) => f * width.max(height) as f32,
+            Self::Pixels(p) => p,
+        }
+    }
+
+    /// Check the value.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let v = match *self {
+            Self::Relative(v) | Self::Pixels(v) => v,
+        };
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(ModelError::invalid("sigma_s", v, "must be > 0"))
+        }
+    }
+}
+
+/// Photopic `Y` (Eq. 6) and scotopic `Y'` (Eq. 7) of a scene frame, raised to [`LUMINANCE_FLOOR`].
+pub fn luminance_planes(scene: &Frame) -> (Plane, Plane) {
+    let pair: Vec<[f32; 2]> = schedule::map(scene.pixels(), |&rgb| {
+        [colour::photopic(rgb).max(LUMINANCE_FLOOR), colour::scotopic(rgb).max(LUMINANCE_FLOOR)]
+    });
+    let (w, h) = (scene.width(), scene.height());
+    let plane = |k: usize| Plane::new(w, h, pair.iter().map(|p| p[k]).collect()).expect("frame size");
+    (plane(0), plane(1))
+}
+
+/// The adaptation luminance of cones and rods, cd/m².
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptationMaps {
+    /// `I_A` of the cones: the bilateral filter of `Y`.
+    pub cone: Plane,
+    /// `I_A` of the rods: the bilateral filter of `Y'`.
+    pub rod: Plane,
+}
+
+/// Ledda et al. 2004, section 4.2: `I_A` for cones and rods, the bilateral filter (Eq. 8-10) "applied both to
+/// scotopic and photopic luminances".
+pub fn adaptation_maps(
+    photopic: &Plane,
+    scotopic: &Plane,
+    kernel: &BilateralKernel,
+    filter: &dyn AdaptationFilter,
+) -> AdaptationMaps {
+    AdaptationMaps { cone: filter.filter(photopic, kernel), rod: filter.filter(scotopic, kernel) }
+}

@@ -1,0 +1,154 @@
+//! The static local operator of Ledda et al. 2004, section 4: a scene in cd/m² to display luminance in cd/m².
+//!
+//! 1. photopic `Y` and scotopic `Y'` (Eq. 6, 7), [`local::luminance_planes`];
+//! 2. local adaptation `I_A` of cones and rods, the bilateral filter (Eq. 8-10), [`local::adaptation_maps`];
+//! 3. half-saturation `sigma` (Eq. 4, 5), mesopic factor (Eq. 11), cone and rod response and the display's inverse
+//!    response (Eq. 1-3, 12, 13), colour ([`display::display_pixel`]).
+
+use crate::display::{self, Display};
+use crate::filter::{AdaptationFilter, BilateralKernel};
+use crate::frame::Frame;
+use crate::local::{self, AdaptationMaps, SpatialSigma, SIGMA_G_RELATIVE};
+use crate::mesopic::mesopic_factor;
+use crate::photoreceptor::Receptor;
+use crate::{colour, schedule, ModelError};
+
+/// The parameters of the static operator; `Default` is the paper's model with MODEL.md's decisions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StaticOperator {
+    /// Spatial sigma of the bilateral filter (Eq. 8).
+    pub sigma_s: SpatialSigma,
+    /// `sigma_g / I_s` of the range kernel (Eq. 10).
+    pub sigma_g_relative: f32,
+    /// Cone constants (Eq. 2, 4).
+    pub cone: Receptor,
+    /// Rod constants (Eq. 3, 4).
+    pub rod: Receptor,
+    /// The display and its viewer (Eq. 12, 13).
+    pub display: Display,
+}
+
+impl Default for StaticOperator {
+    fn default() -> Self {
+        Self {
+            sigma_s: SpatialSigma::default(),
+            sigma_g_relative: SIGMA_G_RELATIVE,
+            cone: Receptor::CONE,
+            rod: Receptor::ROD,
+            display: Display::default(),
+        }
+    }
+}
+
+/// The output of the operator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mapped {
+    /// Display luminance, linear Rec. 709 RGB in cd/m².
+    pub display: Frame,
+    /// The adaptation luminance of cones and rods (cd/m²), for inspection.
+    pub adaptation: AdaptationMaps,
+}
+
+impl StaticOperator {
+    /// Check every parameter.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        self.sigma_s.validate()?;
+        if !(self.sigma_g_relative.is_finite() && self.sigma_g_relative > 0.0) {
+            return Err(ModelError::invalid("sigma_g", self.sigma_g_relative, "must be > 0"));
+        }
+        for r in [self.cone, self.rod] {
+            if !(r.alpha.is_finite() && r.beta.is_finite() && r.beta > 0.0) {
+                return Err(ModelError::invalid("beta", r.beta, "must be > 0"));
+            }
+        }
+        self.display.validate()
+    }
+
+    /// The bilateral kernel for a frame of this size.
+    pub fn kernel(&self, width: usize, height: usize) -> BilateralKernel {
+        BilateralKernel { sigma_s: self.sigma_s.pixels(width, height), sigma_g_relative: self.sigma_g_relative }
+    }
+
+    /// Map a scene (linear Rec. 709 RGB, cd/m²) to display luminance (cd/m²), computing `I_A` with `filter`.
+    pub fn map(&self, scene: &Frame, filter: &dyn AdaptationFilter) -> Result<Mapped, ModelError> {
+        self.validate()?;
+        let (photopic, scotopic) = local::luminance_planes(scene);
+        let kernel = self.kernel(scene.width(), scene.height());
+        let adaptation = local::adaptation_maps(&photopic, &scotopic, &kernel, filter);
+        drop((photopic, scotopic));
+        let display = self.respond(scene, &adaptation);
+        Ok(Mapped { display, adaptation })
+    }
+
+    /// Eq. (4), (5), (11), (12), (13) for every pixel, given the adaptation maps.
+    pub fn respond(&self, scene: &Frame, adaptation: &AdaptationMaps) -> Frame {
+        let sigma_disp = self.display.sigma();
+        let (cone, rod) = (adaptation.cone.values(), adaptation.rod.values());
+        let mut out = vec![[0.0f32; 3]; scene.pixels().len()];
+        let w = scene.width();
+        schedule::for_each_row(&mut out, w, |y, row| {
+            for (x, o) in row.iter_mut().enumerate() {
+                let i = y * w + x;
+                let rgb = scene.pixels()[i];
+                let (ia_cone, ia_rod) = (cone[i], rod[i]);
+                *o = display::display_pixel(
+                    rgb,
+                    colour::scotopic(rgb),
+                    self.cone.half_saturation(ia_cone),
+                    self.rod.half_saturation(ia_rod),
+                    mesopic_factor(ia_cone),
+                    sigma_disp,
+                );
+            }
+        });
+        Frame::new(scene.width(), scene.height(), out).expect("same size as the scene")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::{BilateralGrid, Exact};
+
+    #[test]
+    fn uniform_photopic_scene_by_hand() {
+        // A uniform grey of 400 cd/m²: I_A = 400 (the filter of a constant is that constant), mes = 1,
+        // sigma_cone = 400^0.69 * 5.83 = 363.994, sigma_disp = 74.317: Y_out = 74.317 * 400 / 363.994 = 81.670.
+        let scene = Frame::filled(16, 12, [400.0; 3]).unwrap();
+        for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::default()] {
+            let m = StaticOperator::default().map(&scene, filter).unwrap();
+            for p in m.display.pixels() {
+                assert!((p[1] - 81.670).abs() < 0.01, "{}: {p:?}", filter.name());
+            }
+            assert!(m.adaptation.cone.values().iter().all(|v| (v - 400.0).abs() < 0.01));
+        }
+    }
+
+    #[test]
+    fn dark_scene_loses_colour_and_bright_keeps_it() {
+        let saturation = |p: [f32; 3]| {
+            let (mx, mn) = (p[0].max(p[1]).max(p[2]), p[0].min(p[1]).min(p[2]));
+            (mx - mn) / mx
+        };
+        let colour = [0.6, 0.3, 0.1];
+        let at = |l: f32| {
+            let scene = Frame::filled(8, 8, colour.map(|c| c * l)).unwrap();
+            let m = StaticOperator::default().map(&scene, &Exact).unwrap();
+            saturation(m.display.pixels()[27])
+        };
+        let (night, day) = (at(0.001), at(1000.0));
+        assert!(day > 0.8, "bright scene keeps its colour: {day}");
+        assert!(night < 0.05, "night scene is grey: {night}");
+        assert!(at(0.3) < day && at(0.3) > night, "mesopic lies between");
+    }
+
+    #[test]
+    fn invalid_parameters_are_errors() {
+        let scene = Frame::filled(2, 2, [1.0; 3]).unwrap();
+        let mut op = StaticOperator::default();
+        op.display.adaptation = -1.0;
+        assert!(op.map(&scene, &Exact).is_err());
+        let op = StaticOperator { sigma_s: SpatialSigma::Pixels(0.0), ..Default::default() };
+        assert!(op.map(&scene, &Exact).is_err());
+    }
+}
