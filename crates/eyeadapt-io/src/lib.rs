@@ -1,1 +1,268 @@
+//! File formats for eyeadapt: Radiance RGBE, OpenEXR and PFM in; PNG, JPEG, TIFF and EXR out.
+//!
+//! Readers return the picture in the model's working space (linear Rec. 709, D65), still in file units, with what
+//! the file says about its primaries and calibration ([`ImageInfo`]); writers are atomic ([`atomic`]). Every error
+//! names the file ([`Error`]).
+//!
+//! ```no_run
+//! let image = eyeadapt_io::read("scene.hdr".as_ref(), &eyeadapt_io::ReadOptions::default())?;
+//! println!("{}x{} {}", image.frame.width(), image.frame.height(), image.info.format);
+//! # Ok::<(), eyeadapt_io::Error>(())
+//! ```
 
+pub mod atomic;
+mod error;
+pub mod exr;
+mod limits;
+pub mod pfm;
+pub mod rgbe;
+pub mod sdr;
+
+pub use error::{Error, ErrorKind, Result};
+pub use exr::Crop;
+pub use limits::{Limits, DEFAULT_MAX_SAMPLES};
+pub use sdr::SdrFormat;
+
+use eyeadapt_model::calibration::FileCalibration;
+use eyeadapt_model::colour::{self, Chromaticities};
+use eyeadapt_model::{Frame, Plane};
+use std::path::Path;
+
+/// How to read a file.
+#[derive(Clone, Debug, Default)]
+pub struct ReadOptions {
+    /// OpenEXR part to read, by name.
+    pub part: Option<String>,
+    /// OpenEXR: display window or data window.
+    pub crop: Crop,
+    /// Size limits.
+    pub limits: Limits,
+}
+
+/// Samples replaced before the model sees them (NaN and negatives become 0, +Inf the largest finite value).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Sanitized {
+    /// NaN samples.
+    pub nan: usize,
+    /// +Inf samples.
+    pub infinite: usize,
+    /// Negative samples (−Inf included).
+    pub negative: usize,
+}
+
+impl Sanitized {
+    /// Total samples replaced.
+    pub fn total(&self) -> usize {
+        self.nan + self.infinite + self.negative
+    }
+}
+
+/// What a reader found besides the pixels.
+#[derive(Clone, Debug)]
+pub struct ImageInfo {
+    /// Format and encoding, e.g. `OpenEXR (PIZ, tiled)` or `Radiance RGBE (RLE, -Y 512 +X 1024)`.
+    pub format: String,
+    /// Channels of the file (or part) and which were used.
+    pub channels: Vec<String>,
+    /// Primaries used to reach the working space: the file's, or Rec. 709 by default.
+    pub primaries: Chromaticities,
+    /// Where the primaries came from, in words.
+    pub primaries_source: String,
+    /// The file's calibration metadata.
+    pub calibration: FileCalibration,
+    /// OpenEXR parts (names), empty for other formats.
+    pub parts: Vec<String>,
+    /// OpenEXR: index of the part read.
+    pub part: Option<usize>,
+    /// OpenEXR: data window and display window (x, y, width, height).
+    pub windows: Option<((i32, i32, usize, usize), (i32, i32, usize, usize))>,
+    /// Samples replaced by the sanitizing policy.
+    pub sanitized: Sanitized,
+}
+
+/// A decoded picture: working-space RGB in file units, and its [`ImageInfo`].
+#[derive(Clone, Debug)]
+pub struct HdrImage {
+    /// Linear Rec. 709 RGB, file units (multiply by the calibration scale for cd/m²).
+    pub frame: Frame,
+    /// What the file said.
+    pub info: ImageInfo,
+}
+
+enum Kind {
+    Rgbe,
+    Exr,
+    Pfm,
+}
+
+fn sniff(head: &[u8]) -> Option<Kind> {
+    if head.starts_with(b"#?") {
+        Some(Kind::Rgbe)
+    } else if head.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        Some(Kind::Exr)
+    } else if head.starts_with(b"PF") || head.starts_with(b"Pf") {
+        Some(Kind::Pfm)
+    } else {
+        None
+    }
+}
+
+/// Read an HDR file (the format is taken from its first bytes, not its name).
+pub fn read(path: &Path, options: &ReadOptions) -> Result<HdrImage> {
+    let err = |k: ErrorKind| Error::new(path, k);
+    let mut head = [0u8; 4];
+    {
+        use std::io::Read;
+        let mut f = std::fs::File::open(path).map_err(|e| err(e.into()))?;
+        let n = f.read(&mut head).map_err(|e| err(e.into()))?;
+        if n < 2 {
+            return Err(err(error::invalid("empty or tiny file")));
+        }
+    }
+    let kind = sniff(&head)
+        .ok_or_else(|| err(error::invalid("not a Radiance RGBE, OpenEXR or PFM file (unknown magic)")))?;
+    // A decoder bug must become an error about this file, not a crash of a whole batch.
+    let decoded = std::panic::catch_unwind(|| decode(path, kind, options))
+        .unwrap_or_else(|_| Err(error::invalid("the decoder failed on this file (internal error)")));
+    decoded.map_err(err)
+}
+
+struct Raw {
+    width: usize,
+    height: usize,
+    pixels: Vec<[f32; 3]>,
+    primaries: Option<Chromaticities>,
+    primaries_note: &'static str,
+    xyz: bool,
+    info: ImageInfo,
+}
+
+fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result<HdrImage, ErrorKind> {
+    let mut info = ImageInfo {
+        format: String::new(),
+        channels: vec!["R".into(), "G".into(), "B".into()],
+        primaries: Chromaticities::REC709,
+        primaries_source: String::new(),
+        calibration: FileCalibration::default(),
+        parts: Vec::new(),
+        part: None,
+        windows: None,
+        sanitized: Sanitized::default(),
+    };
+    let raw = match kind {
+        Kind::Rgbe => {
+            let r = rgbe::decode(&std::fs::read(path)?, &options.limits)?;
+            info.format = format!("Radiance RGBE ({}, {})", r.encoding, r.orientation);
+            info.calibration.rgbe_exposure = r.exposure;
+            if r.xyz {
+                info.channels = vec!["X".into(), "Y".into(), "Z".into()];
+            }
+            let note = if r.primaries_ignored { "invalid PRIMARIES header ignored" } else { "" };
+            Raw { width: r.width, height: r.height, pixels: r.pixels, primaries: r.primaries, primaries_note: note, xyz: r.xyz, info }
+        }
+        Kind::Pfm => {
+            let p = pfm::decode(&std::fs::read(path)?, &options.limits)?;
+            let order = if p.little_endian { "little-endian" } else { "big-endian" };
+            info.format = format!("PFM ({}, {order})", if p.grey { "grey Pf" } else { "RGB PF" });
+            if p.grey {
+                info.channels = vec!["Y".into()];
+            }
+            Raw { width: p.width, height: p.height, pixels: p.pixels, primaries: None, primaries_note: "", xyz: false, info }
+        }
+        Kind::Exr => {
+            let e = exr::decode(path, options.part.as_deref(), options.crop, &options.limits)?;
+            info.format = format!("OpenEXR ({}{})", e.compression, if e.tiled { ", tiled" } else { "" });
+            info.calibration.exr_white_luminance = e.white_luminance;
+            info.channels = e.channels.clone();
+            if e.used.len() == 1 {
+                info.format.push_str(&format!(", grey from {}", e.used[0]));
+            }
+            info.parts = e.parts.clone();
+            info.part = Some(e.part);
+            info.windows = Some((e.data_window, e.display_window));
+            Raw { width: e.width, height: e.height, pixels: e.pixels, primaries: e.chromaticities, primaries_note: "", xyz: false, info }
+        }
+    };
+    finish(raw)
+}
+
+/// Sanitize, then convert to the working space.
+fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
+    let mut s = Sanitized::default();
+    let max_finite = raw.pixels.iter().flatten().filter(|v| v.is_finite()).fold(0.0f32, |a, &b| a.max(b));
+    for v in raw.pixels.iter_mut().flatten() {
+        if v.is_nan() {
+            s.nan += 1;
+            *v = 0.0;
+        } else if *v == f32::INFINITY {
+            s.infinite += 1;
+            *v = max_finite;
+        } else if *v < 0.0 {
+            s.negative += 1;
+            *v = 0.0;
+        }
+    }
+    let (matrix, source) = if raw.xyz {
+        let m = Chromaticities::REC709.rgb_to_xyz().and_then(|m| colour::invert(&m));
+        (m, "CIE XYZ (RGBE xyze)".to_string())
+    } else {
+        match raw.primaries {
+            Some(c) => (c.to_working_space(), "file".to_string()),
+            None if raw.primaries_note.is_empty() => (None, "default Rec. 709".to_string()),
+            None => (None, format!("default Rec. 709 ({})", raw.primaries_note)),
+        }
+    };
+    if let Some(m) = matrix {
+        for p in raw.pixels.iter_mut() {
+            *p = colour::apply(&m, *p);
+        }
+    }
+    raw.info.primaries = raw.primaries.unwrap_or(Chromaticities::REC709);
+    raw.info.primaries_source = source;
+    raw.info.sanitized = s;
+    let frame = Frame::new(raw.width, raw.height, raw.pixels).map_err(|e| error::invalid(e.to_string()))?;
+    Ok(HdrImage { frame, info: raw.info })
+}
+
+/// An output file type, chosen by the file's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// An SDR image: display-relative, sRGB-encoded.
+    Sdr(SdrFormat),
+    /// OpenEXR, half float, display-linear cd/m².
+    Exr,
+}
+
+impl OutputFormat {
+    /// The format for `path`'s extension (`png`, `jpg`/`jpeg`, `tif`/`tiff`, `exr`); PNG is 16-bit when `depth16`.
+    pub fn from_path(path: &Path, depth16: bool, quality: u8) -> Option<Self> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        Some(match ext.as_str() {
+            "png" if depth16 => Self::Sdr(SdrFormat::Png16),
+            "png" => Self::Sdr(SdrFormat::Png8),
+            "jpg" | "jpeg" => Self::Sdr(SdrFormat::Jpeg(quality)),
+            "tif" | "tiff" => Self::Sdr(SdrFormat::Tiff16),
+            "exr" => Self::Exr,
+            _ => return None,
+        })
+    }
+}
+
+/// Write an SDR image (`pixels`: linear display-relative RGB in [0, 1]) atomically.
+pub fn write_sdr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]], format: SdrFormat) -> Result<()> {
+    atomic::write_atomically(path, |w| sdr::encode(w, width, height, pixels, format))
+}
+
+/// Write display-linear RGB in cd/m² as a half-float EXR (`whiteLuminance` = 1), atomically.
+pub fn write_exr(path: &Path, frame: &Frame) -> Result<()> {
+    let channel = |k: usize| frame.pixels().iter().map(|p| p[k]).collect::<Vec<f32>>();
+    let channels = vec![("R", channel(0)), ("G", channel(1)), ("B", channel(2))];
+    atomic::write_atomically(path, |w| exr::encode(w, frame.width(), frame.height(), channels, true, Some(1.0)))
+}
+
+/// Write named planes (e.g. the adaptation maps, cd/m²) as an f32 EXR, atomically.
+pub fn write_planes(path: &Path, planes: &[(&str, &Plane)]) -> Result<()> {
+    let (w, h) = planes.first().map(|(_, p)| (p.width(), p.height())).unwrap_or((0, 0));
+    let channels = planes.iter().map(|(n, p)| (*n, p.values().to_vec())).collect();
+    atomic::write_atomically(path, |out| exr::encode(out, w, h, channels, false, None))
+}

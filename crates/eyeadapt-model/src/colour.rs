@@ -165,7 +165,8 @@ fn mul_vec(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
     std::array::from_fn(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
 }
 
-fn invert(m: &Mat3) -> Option<Mat3> {
+/// The inverse of a matrix; `None` if it is singular.
+pub fn invert(m: &Mat3) -> Option<Mat3> {
     let c = |r: usize, k: usize| {
         let (r1, r2, k1, k2) = ((r + 1) % 3, (r + 2) % 3, (k + 1) % 3, (k + 2) % 3);
         m[r1][k1] * m[r2][k2] - m[r1][k2] * m[r2][k1]

@@ -11,7 +11,7 @@ pub const DEFAULT_ADAPTATION: f32 = 40.0;
 pub const DEFAULT_PEAK: f32 = 100.0;
 
 /// Default knee of the highlight shoulder, as a fraction of the display peak (MODEL.md §6).
-pub const DEFAULT_KNEE: f32 = 0.75;
+pub const DEFAULT_KNEE: f32 = 0.6;
 
 /// What an SDR output does with display luminance above its peak.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -88,14 +88,17 @@ impl Display {
 }
 
 /// The highlight shoulder of MODEL.md §6: identity up to the knee `k`, then
-/// `k + (1 - k) (1 - exp(-(v - k) / (1 - k)))`, continuous with a continuous first derivative at the knee and
-/// asymptotic to 1. It is applied to the largest channel and the pixel scaled by the same factor, so hue is kept.
+/// `k + (1 - k) (1 - (v / k)^(-k / (1 - k)))`: continuous with a continuous first derivative at the knee
+/// (slope `k / v` of the power term equals 1 there), asymptotic to 1, and a power law in `v`, so highlights far above
+/// the peak keep their relative detail (with `k = 0.6`, 99.5% of the peak is reached only at 11× the peak; an
+/// exponential shoulder tried first reached it at 1.7× and left 7-18% of the pixels of bright interiors at the peak).
+/// It is applied to the largest channel and the pixel scaled by the same factor, so hue is kept.
 #[inline]
 pub fn shoulder(v: f32, k: f32) -> f32 {
     if v <= k {
         v
     } else {
-        k + (1.0 - k) * (1.0 - (-(v - k) / (1.0 - k)).exp())
+        k + (1.0 - k) * (1.0 - (v / k).powf(-k / (1.0 - k)))
     }
 }
 
@@ -125,13 +128,15 @@ mod tests {
 
     #[test]
     fn shoulder_is_smooth_and_bounded() {
-        let k = 0.75;
+        let k = 0.6;
         assert_eq!(shoulder(0.5, k), 0.5);
         let eps = 1e-3;
         let slope = (shoulder(k + eps, k) - shoulder(k, k)) / eps;
         assert!((slope - 1.0).abs() < 3e-3, "C1 at the knee: {slope}");
-        // By hand: v = 1.25, k = 0.75: 0.75 + 0.25 (1 - e^-2) = 0.966166.
-        assert!((shoulder(1.25, k) - 0.966_166).abs() < 1e-5);
+        // By hand: v = 1.2, k = 0.6: exponent -1.5, 0.6 + 0.4 (1 - 2^-1.5) = 0.858579.
+        assert!((shoulder(1.2, k) - 0.858_579).abs() < 1e-5);
+        // 99.5% of the peak at about 11x the peak: (v/k)^-1.5 = 0.0125 -> v = 0.6 * 18.566 = 11.14.
+        assert!((shoulder(11.14, k) - 0.995).abs() < 1e-4);
         assert!(shoulder(1e6, k) <= 1.0);
         let mut last = 0.0;
         for i in 0..1000 {

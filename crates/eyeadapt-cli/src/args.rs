@@ -1,0 +1,241 @@
+//! Command-line arguments (clap derive), turned into typed library parameters in one place.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use eyeadapt_model::calibration::UserCalibration;
+use eyeadapt_model::display::{Display, Highlights, DEFAULT_ADAPTATION, DEFAULT_KNEE, DEFAULT_PEAK};
+use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
+use eyeadapt_model::local::{SpatialSigma, SIGMA_G_RELATIVE, SIGMA_S_RELATIVE};
+use eyeadapt_model::StaticOperator;
+use std::path::PathBuf;
+
+const EXAMPLES: &str = "\
+Examples:
+  eyeadapt map examples/desk.exr -o desk.png
+  eyeadapt map photos/*.hdr --out-dir mapped --format png16
+  eyeadapt map night.exr -o night.jpg --scene-luminance 0.05 --quality 92
+  eyeadapt map scene.hdr -o scene.png --filter exact --save-adaptation adaptation.exr
+  eyeadapt info photos/*.exr --json
+
+Exit codes: 0 all files done, 1 some files failed, 2 usage error.";
+
+/// Show an HDR scene as a locally adapted human eye would see it (Ledda, Santos and Chalmers 2004).
+#[derive(Parser, Debug)]
+#[command(name = "eyeadapt", version, about, after_help = EXAMPLES)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+    /// Worker threads (default: all cores). The output is identical for any number.
+    #[arg(long, global = true, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Print what was done: calibration, filter, timings, clipped pixels.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Tone-map HDR files to display images with the static local eye-adaptation model.
+    Map(MapArgs),
+    /// Describe HDR files: size, channels, calibration, luminance statistics.
+    Info(InfoArgs),
+}
+
+/// How input files are read and calibrated.
+#[derive(Args, Debug, Clone)]
+pub struct InputArgs {
+    /// Input files: Radiance .hdr/.pic, OpenEXR .exr, PFM.
+    #[arg(required = true, value_name = "IN")]
+    pub inputs: Vec<PathBuf>,
+    /// cd/m² per unit of the file (overrides file metadata).
+    #[arg(long, value_name = "F", conflicts_with = "scene_luminance")]
+    pub scale: Option<f32>,
+    /// Scale so that the scene's log-average luminance is L cd/m² (overrides file metadata).
+    #[arg(long, value_name = "L")]
+    pub scene_luminance: Option<f32>,
+    /// OpenEXR: the part to read, by name (default: the first part with RGB or Y channels).
+    #[arg(long, value_name = "NAME")]
+    pub part: Option<String>,
+    /// OpenEXR: cover the display window (outside the data window is black) or the data window only.
+    #[arg(long, value_enum, default_value_t = CropArg::Display)]
+    pub crop: CropArg,
+}
+
+impl InputArgs {
+    /// The user's calibration.
+    pub fn calibration(&self) -> UserCalibration {
+        match (self.scale, self.scene_luminance) {
+            (Some(s), _) => UserCalibration::Scale(s),
+            (None, Some(l)) => UserCalibration::SceneLuminance(l),
+            (None, None) => UserCalibration::None,
+        }
+    }
+
+    /// Reader options.
+    pub fn read_options(&self) -> eyeadapt_io::ReadOptions {
+        eyeadapt_io::ReadOptions {
+            part: self.part.clone(),
+            crop: match self.crop {
+                CropArg::Display => eyeadapt_io::Crop::Display,
+                CropArg::Data => eyeadapt_io::Crop::Data,
+            },
+            limits: eyeadapt_io::Limits::default(),
+        }
+    }
+}
+
+/// `--crop`.
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum CropArg {
+    /// The display window.
+    Display,
+    /// The data window.
+    Data,
+}
+
+/// `--filter`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FilterArg {
+    /// Bilateral grid, O(N): for real use.
+    Fast,
+    /// Brute-force Eq. 8-10, O(N sigma_s²): the reference.
+    Exact,
+}
+
+/// `--highlights`.
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum HighlightsArg {
+    /// A smooth shoulder above the knee, asymptotic to the display peak (SDR output only).
+    Shoulder,
+    /// The bare model: clip at the display peak.
+    Clip,
+}
+
+/// `--format` for `--out-dir`.
+#[derive(ValueEnum, Clone, Copy, Debug)]
+pub enum FormatArg {
+    /// 8-bit PNG.
+    Png,
+    /// 16-bit PNG.
+    Png16,
+    /// JPEG.
+    Jpg,
+    /// 16-bit TIFF.
+    Tiff,
+    /// Half-float OpenEXR, display-linear cd/m².
+    Exr,
+}
+
+impl FormatArg {
+    /// The file extension, and whether PNG is 16-bit.
+    pub fn extension(self) -> (&'static str, bool) {
+        match self {
+            Self::Png => ("png", false),
+            Self::Png16 => ("png", true),
+            Self::Jpg => ("jpg", false),
+            Self::Tiff => ("tiff", false),
+            Self::Exr => ("exr", false),
+        }
+    }
+}
+
+/// The model's parameters.
+#[derive(Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// Spatial sigma of the bilateral filter as a fraction of the larger image side (Eq. 8).
+    #[arg(long, value_name = "F", default_value_t = SIGMA_S_RELATIVE, conflicts_with = "sigma_s_px")]
+    pub sigma_s: f32,
+    /// Spatial sigma of the bilateral filter in pixels (instead of --sigma-s).
+    #[arg(long, value_name = "PX")]
+    pub sigma_s_px: Option<f32>,
+    /// Range sigma of the bilateral filter relative to the centre luminance, sigma_g = F * I_s (Eq. 10).
+    #[arg(long, value_name = "F", default_value_t = SIGMA_G_RELATIVE)]
+    pub sigma_g: f32,
+    /// Adaptation level of the display's viewer L_da, cd/m² (Eq. 12-13; the paper: 30-50).
+    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_ADAPTATION)]
+    pub display_adaptation: f32,
+    /// Peak luminance of the display, cd/m² (SDR output divides by it).
+    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_PEAK)]
+    pub display_peak: f32,
+    /// What SDR output does above the display peak.
+    #[arg(long, value_enum, default_value_t = HighlightsArg::Shoulder)]
+    pub highlights: HighlightsArg,
+    /// Knee of the highlight shoulder, as a fraction of the display peak.
+    #[arg(long, value_name = "F", default_value_t = DEFAULT_KNEE)]
+    pub knee: f32,
+    /// How the local adaptation (bilateral filter) is computed.
+    #[arg(long, value_enum, default_value_t = FilterArg::Fast)]
+    pub filter: FilterArg,
+}
+
+impl ModelArgs {
+    /// The operator these arguments describe (validated by the library when used).
+    pub fn operator(&self) -> StaticOperator {
+        StaticOperator {
+            sigma_s: match self.sigma_s_px {
+                Some(px) => SpatialSigma::Pixels(px),
+                None => SpatialSigma::Relative(self.sigma_s),
+            },
+            sigma_g_relative: self.sigma_g,
+            display: Display {
+                adaptation: self.display_adaptation,
+                peak: self.display_peak,
+                highlights: match self.highlights {
+                    HighlightsArg::Shoulder => Highlights::Shoulder,
+                    HighlightsArg::Clip => Highlights::Clip,
+                },
+                knee: self.knee,
+            },
+            ..StaticOperator::default()
+        }
+    }
+
+    /// The filter strategy.
+    pub fn filter(&self) -> Box<dyn AdaptationFilter> {
+        match self.filter {
+            FilterArg::Fast => Box::new(BilateralGrid::default()),
+            FilterArg::Exact => Box::new(Exact),
+        }
+    }
+}
+
+/// `eyeadapt map`.
+#[derive(Args, Debug)]
+pub struct MapArgs {
+    /// Input files and their calibration.
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Output file (one input only); the type follows the extension: .png .jpg .tif/.tiff .exr.
+    #[arg(short, long, value_name = "OUT", conflicts_with = "out_dir", required_unless_present = "out_dir")]
+    pub output: Option<PathBuf>,
+    /// Output folder for a batch: each input becomes DIR/<name>.<format>.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Output type with --out-dir.
+    #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+    pub format: FormatArg,
+    /// Bits per channel of PNG output.
+    #[arg(long, value_parser = ["8", "16"], default_value = "8")]
+    pub depth: String,
+    /// JPEG quality, 1-100.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100), default_value_t = 90)]
+    pub quality: u8,
+    /// Also write the adaptation maps I_A of cones and rods and the mesopic factor (f32 EXR, cd/m²); one input only.
+    #[arg(long, value_name = "FILE")]
+    pub save_adaptation: Option<PathBuf>,
+}
+
+/// `eyeadapt info`.
+#[derive(Args, Debug)]
+pub struct InfoArgs {
+    /// Input files and their calibration.
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Print JSON (one array of objects) instead of text.
+    #[arg(long)]
+    pub json: bool,
+}

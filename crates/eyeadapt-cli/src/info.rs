@@ -1,0 +1,126 @@
+//! `eyeadapt info`: what a file holds and how the model will see it.
+
+use crate::args::InfoArgs;
+use crate::scene;
+use eyeadapt_model::colour;
+use eyeadapt_model::mesopic::{LOG_MESOPIC_WIDTH, LOG_SCOTOPIC_LIMIT};
+use serde::Serialize;
+use std::path::Path;
+
+/// Everything `info` reports about one file.
+#[derive(Serialize)]
+struct Report {
+    file: String,
+    format: String,
+    width: usize,
+    height: usize,
+    channels: Vec<String>,
+    parts: Vec<String>,
+    part: Option<usize>,
+    data_window: Option<[i64; 4]>,
+    display_window: Option<[i64; 4]>,
+    primaries: String,
+    calibration: String,
+    scale_cd_m2_per_unit: f32,
+    luminance_min: f32,
+    luminance_median: f32,
+    luminance_max: f32,
+    log_average: f32,
+    dynamic_range_stops: f32,
+    fraction_scotopic: f32,
+    fraction_mesopic: f32,
+    fraction_photopic: f32,
+    replaced_samples: usize,
+}
+
+fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
+    let s = scene::load(path, &args.input)?;
+    let mut y: Vec<f32> = s.frame.pixels().iter().map(|&p| colour::photopic(p).max(0.0)).collect();
+    y.sort_unstable_by(f32::total_cmp);
+    let n = y.len();
+    let at = |q: f64| y[((n - 1) as f64 * q).round() as usize];
+    let positive: Vec<f32> = y.iter().copied().filter(|v| *v > 0.0).collect();
+    let stops = if positive.is_empty() {
+        0.0
+    } else {
+        let q = |f: f64| positive[((positive.len() - 1) as f64 * f).round() as usize];
+        (q(0.999) / q(0.001)).log2()
+    };
+    // Classes by the mesopic factor of Eq. (11): scotopic where mes = 0, photopic where mes = 1.
+    let (lo, hi) = (10f32.powf(LOG_SCOTOPIC_LIMIT), 10f32.powf(LOG_SCOTOPIC_LIMIT + LOG_MESOPIC_WIDTH));
+    let frac = |f: &dyn Fn(f32) -> bool| y.iter().filter(|&&v| f(v)).count() as f32 / n as f32;
+    let win = |w: (i32, i32, usize, usize)| [w.0.into(), w.1.into(), w.2 as i64, w.3 as i64];
+    let info = &s.image.info;
+    Ok(Report {
+        file: path.display().to_string(),
+        format: info.format.clone(),
+        width: s.frame.width(),
+        height: s.frame.height(),
+        channels: info.channels.clone(),
+        parts: info.parts.clone(),
+        part: info.part,
+        data_window: info.windows.map(|w| win(w.0)),
+        display_window: info.windows.map(|w| win(w.1)),
+        primaries: info.primaries_source.clone(),
+        calibration: s.calibration.source.to_string(),
+        scale_cd_m2_per_unit: s.calibration.scale,
+        luminance_min: y[0],
+        luminance_median: at(0.5),
+        luminance_max: y[n - 1],
+        log_average: eyeadapt_model::calibration::log_average(&s.frame).unwrap_or(0.0),
+        dynamic_range_stops: stops,
+        fraction_scotopic: frac(&|v| v <= lo),
+        fraction_mesopic: frac(&|v| v > lo && v < hi),
+        fraction_photopic: frac(&|v| v >= hi),
+        replaced_samples: info.sanitized.total(),
+    })
+}
+
+fn print_text(r: &Report) {
+    println!("{}", r.file);
+    println!("  format       {}", r.format);
+    println!("  size         {}x{}", r.width, r.height);
+    println!("  channels     {}", r.channels.join(","));
+    if r.parts.len() > 1 {
+        println!("  parts        {} (read: {})", r.parts.join(", "), r.part.unwrap_or(0));
+    }
+    if let (Some(d), Some(w)) = (r.data_window, r.display_window) {
+        println!("  windows      data {d:?}, display {w:?} (x, y, w, h)");
+    }
+    println!("  primaries    {}", r.primaries);
+    println!("  calibration  {} = {} cd/m² per unit", r.calibration, r.scale_cd_m2_per_unit);
+    println!(
+        "  luminance    min {:.3e}  median {:.3e}  max {:.3e}  log-average {:.3e} cd/m²",
+        r.luminance_min, r.luminance_median, r.luminance_max, r.log_average
+    );
+    println!("  range        {:.1} stops (p0.1-p99.9)", r.dynamic_range_stops);
+    println!(
+        "  pixels       scotopic {:.1}%  mesopic {:.1}%  photopic {:.1}%",
+        100.0 * r.fraction_scotopic,
+        100.0 * r.fraction_mesopic,
+        100.0 * r.fraction_photopic
+    );
+    if r.replaced_samples > 0 {
+        println!("  replaced     {} NaN/Inf/negative samples", r.replaced_samples);
+    }
+}
+
+/// Run `info`; returns the number of files that failed.
+pub fn run(args: &InfoArgs) -> usize {
+    let mut reports = Vec::new();
+    let mut failed = 0;
+    for path in &args.input.inputs {
+        match report(path, args) {
+            Ok(r) if args.json => reports.push(r),
+            Ok(r) => print_text(&r),
+            Err(e) => {
+                failed += 1;
+                eprintln!("error: {e:#}");
+            }
+        }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&reports).expect("plain data serializes"));
+    }
+    failed
+}

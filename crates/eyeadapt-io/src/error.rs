@@ -1,0 +1,45 @@
+//! The I/O crate's one error type: every message names the file.
+
+use std::path::{Path, PathBuf};
+
+/// What went wrong with a file.
+#[derive(Debug, thiserror::Error)]
+pub enum ErrorKind {
+    /// The file is not a valid image of its format.
+    #[error("invalid file: {0}")]
+    Invalid(String),
+    /// A valid file that uses a feature this version cannot read or write.
+    #[error("not supported yet: {0}")]
+    Unsupported(String),
+    /// The image is larger than the limit.
+    #[error("too large: {0}")]
+    TooLarge(String),
+    /// The operating system said no.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// An error about one file.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {kind}", path.display())]
+pub struct Error {
+    /// The file.
+    pub path: PathBuf,
+    /// What is wrong with it.
+    pub kind: ErrorKind,
+}
+
+impl Error {
+    /// An error about `path`.
+    pub fn new(path: &Path, kind: ErrorKind) -> Self {
+        Self { path: path.to_owned(), kind }
+    }
+}
+
+/// Result of a reader or writer.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Shorthand for an [`ErrorKind::Invalid`] without a path, for the decoders.
+pub(crate) fn invalid(why: impl Into<String>) -> ErrorKind {
+    ErrorKind::Invalid(why.into())
+}

@@ -1,0 +1,33 @@
+//! Limits checked against a header before anything is allocated.
+
+use crate::error::ErrorKind;
+
+/// Default largest image: 10^9 samples (width × height × channels), about 4 GB of f32.
+pub const DEFAULT_MAX_SAMPLES: u64 = 1_000_000_000;
+
+/// Size limits for decoding.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// Largest width × height × channels accepted.
+    pub max_samples: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self { max_samples: DEFAULT_MAX_SAMPLES }
+    }
+}
+
+impl Limits {
+    /// Fail if a `width` × `height` image of `channels` is over the limit.
+    pub fn check(&self, width: usize, height: usize, channels: usize) -> Result<(), ErrorKind> {
+        let samples = (width as u64).saturating_mul(height as u64).saturating_mul(channels as u64);
+        if samples > self.max_samples {
+            return Err(ErrorKind::TooLarge(format!(
+                "{width}x{height}x{channels} = {samples} samples, over the limit of {}",
+                self.max_samples
+            )));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,106 @@
+//! Portable Float Map reader: `PF` (RGB) and `Pf` (grey), either byte order (negative scale = little-endian),
+//! rows stored bottom-up.
+
+use crate::error::{invalid, ErrorKind};
+use crate::limits::Limits;
+
+/// A decoded PFM: linear RGB, top row first.
+#[derive(Debug)]
+pub struct Pfm {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Pixels, row-major, top row first.
+    pub pixels: Vec<[f32; 3]>,
+    /// `Pf`: one grey channel.
+    pub grey: bool,
+    /// Little-endian samples.
+    pub little_endian: bool,
+}
+
+/// Decode a PFM held in memory.
+pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
+    // Header: three whitespace-separated tokens after the magic, then exactly one whitespace byte.
+    let mut pos = 0;
+    let mut token = || -> Result<String, ErrorKind> {
+        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        let start = pos;
+        while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() && pos - start < 64 {
+            pos += 1;
+        }
+        if start == pos {
+            return Err(invalid("truncated PFM header"));
+        }
+        Ok(String::from_utf8_lossy(&bytes[start..pos]).into_owned())
+    };
+    let grey = match token()?.as_str() {
+        "PF" => false,
+        "Pf" => true,
+        other => return Err(invalid(format!("not a PFM (magic '{other}')"))),
+    };
+    let dim = |t: String| t.parse::<usize>().ok().filter(|&v| v > 0);
+    let width = dim(token()?).ok_or_else(|| invalid("bad PFM width"))?;
+    let height = dim(token()?).ok_or_else(|| invalid("bad PFM height"))?;
+    let scale: f32 = token()?.parse().map_err(|_| invalid("bad PFM scale"))?;
+    if scale == 0.0 || !scale.is_finite() {
+        return Err(invalid("PFM scale must be finite and non-zero"));
+    }
+    pos += 1; // the single whitespace byte after the scale
+    let channels = if grey { 1 } else { 3 };
+    limits.check(width, height, channels)?;
+    let need = width * height * channels * 4;
+    let data = bytes.get(pos..).unwrap_or(&[]);
+    if data.len() < need {
+        return Err(invalid(format!("truncated PFM data: {} of {need} bytes", data.len())));
+    }
+    let little_endian = scale < 0.0;
+    let sample = |i: usize| {
+        let b = [data[4 * i], data[4 * i + 1], data[4 * i + 2], data[4 * i + 3]];
+        if little_endian {
+            f32::from_le_bytes(b)
+        } else {
+            f32::from_be_bytes(b)
+        }
+    };
+    let mut pixels = Vec::with_capacity(width * height);
+    for y in (0..height).rev() {
+        for x in 0..width {
+            let i = (y * width + x) * channels;
+            pixels.push(if grey { [sample(i); 3] } else { [sample(i), sample(i + 1), sample(i + 2)] });
+        }
+    }
+    Ok(Pfm { width, height, pixels, grey, little_endian })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_byte_orders_and_bottom_up_rows() {
+        let mut le = b"PF\n1 2\n-1.0\n".to_vec();
+        for v in [1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0] {
+            le.extend_from_slice(&v.to_le_bytes());
+        }
+        let p = decode(&le, &Limits::default()).unwrap();
+        assert_eq!(p.pixels, vec![[4.0, 5.0, 6.0], [1.0, 2.0, 3.0]], "bottom row is stored first");
+        let mut be = b"Pf 2 1 1.0\n".to_vec();
+        for v in [0.5f32, 0.25] {
+            be.extend_from_slice(&v.to_be_bytes());
+        }
+        let p = decode(&be, &Limits::default()).unwrap();
+        assert!(p.grey && !p.little_endian);
+        assert_eq!(p.pixels, vec![[0.5; 3], [0.25; 3]]);
+    }
+
+    #[test]
+    fn truncated_and_huge_files_are_errors() {
+        assert!(decode(b"PF\n4 4\n-1\n\0\0\0\0", &Limits::default()).is_err());
+        let huge = decode(b"PF\n100000 100000\n-1\n", &Limits::default());
+        assert!(matches!(huge, Err(ErrorKind::TooLarge(_))));
+        assert!(decode(b"P6\n1 1\n255\n", &Limits::default()).is_err());
+    }
+}

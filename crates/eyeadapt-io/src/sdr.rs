@@ -1,0 +1,94 @@
+//! SDR encoders: display-relative linear RGB in [0, 1] to sRGB-encoded PNG (8/16 bit, with an sRGB chunk),
+//! JPEG and 16-bit TIFF.
+
+use crate::error::ErrorKind;
+use image::ImageEncoder;
+use std::io::{Seek, Write};
+
+/// The sRGB transfer function (IEC 61966-2-1) of a linear value in [0, 1].
+#[inline]
+pub fn srgb_encode(v: f32) -> f32 {
+    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// An SDR file type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SdrFormat {
+    /// 8-bit PNG.
+    Png8,
+    /// 16-bit PNG.
+    Png16,
+    /// JPEG with this quality (1-100).
+    Jpeg(u8),
+    /// 16-bit TIFF.
+    Tiff16,
+}
+
+fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
+    pixels.iter().flatten().map(|&v| (srgb_encode(v) * 255.0).round() as u8).collect()
+}
+
+fn quantize16(pixels: &[[f32; 3]]) -> Vec<u16> {
+    pixels.iter().flatten().map(|&v| (srgb_encode(v) * 65535.0).round() as u16).collect()
+}
+
+fn image_error(e: image::ImageError) -> ErrorKind {
+    ErrorKind::Io(std::io::Error::other(e))
+}
+
+/// Encode `pixels` (linear, display-relative, row-major) as `format`.
+pub fn encode<W: Write + Seek>(
+    out: W,
+    width: usize,
+    height: usize,
+    pixels: &[[f32; 3]],
+    format: SdrFormat,
+) -> Result<(), ErrorKind> {
+    let (w, h) = (width as u32, height as u32);
+    match format {
+        SdrFormat::Png8 | SdrFormat::Png16 => {
+            let mut enc = png::Encoder::new(out, w, h);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+            let bytes = if format == SdrFormat::Png8 {
+                enc.set_depth(png::BitDepth::Eight);
+                quantize8(pixels)
+            } else {
+                enc.set_depth(png::BitDepth::Sixteen);
+                quantize16(pixels).into_iter().flat_map(u16::to_be_bytes).collect()
+            };
+            let mut writer = enc.write_header().map_err(|e| ErrorKind::Io(std::io::Error::other(e)))?;
+            writer.write_image_data(&bytes).map_err(|e| ErrorKind::Io(std::io::Error::other(e)))?;
+            writer.finish().map_err(|e| ErrorKind::Io(std::io::Error::other(e)))
+        }
+        SdrFormat::Jpeg(q) => image::codecs::jpeg::JpegEncoder::new_with_quality(out, q.clamp(1, 100))
+            .write_image(&quantize8(pixels), w, h, image::ExtendedColorType::Rgb8)
+            .map_err(image_error),
+        SdrFormat::Tiff16 => {
+            let bytes: Vec<u8> = quantize16(pixels).into_iter().flat_map(u16::to_ne_bytes).collect();
+            image::codecs::tiff::TiffEncoder::new(out)
+                .write_image(&bytes, w, h, image::ExtendedColorType::Rgb16)
+                .map_err(image_error)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_by_hand() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        // 0.18 linear -> 1.055 * 0.18^(1/2.4) - 0.055 = 0.461356.
+        assert!((srgb_encode(0.18) - 0.461_356).abs() < 1e-5);
+        assert!((srgb_encode(0.002) - 0.02584).abs() < 1e-6);
+        assert_eq!(srgb_encode(f32::NAN), 0.0);
+    }
+}
