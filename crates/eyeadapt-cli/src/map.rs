@@ -108,7 +108,7 @@ fn map_one(job: &Job, args: &MapArgs, op: &StaticOperator, filter: &dyn Adaptati
             clipped = Some(clipped_fraction(&sdr));
             eyeadapt_io::write_sdr(&job.output, w, h, &sdr, f)?;
         }
-        OutputFormat::Exr => eyeadapt_io::write_exr(&job.output, &mapped.display)?,
+        OutputFormat::Exr => eyeadapt_io::write_exr(&job.output, &mapped.display, Some(1.0))?,
     }
     if let Some(path) = &args.save_adaptation {
         let mes: Vec<f32> = mapped.adaptation.cone.values().iter().map(|&v| mesopic_factor(v)).collect();

@@ -16,9 +16,11 @@ pub fn write_atomically(
         _ => Path::new("."),
     };
     std::fs::create_dir_all(dir).map_err(|e| err(e.into()))?;
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".eyeadapt-")
-        .suffix(".part")
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".eyeadapt-").suffix(".part");
+    #[cfg(unix)]
+    builder.permissions(permissions(path));
+    let mut tmp = builder
         .tempfile_in(dir)
         .map_err(|e| err(e.into()))?;
     {
@@ -30,6 +32,13 @@ pub fn write_atomically(
     tmp.as_file().sync_all().map_err(|e| err(e.into()))?;
     tmp.persist(path).map_err(|e| err(e.error.into()))?;
     Ok(())
+}
+
+/// The permissions of the file being replaced, or rw-r--r-- for a new one (a temporary file is created rw-------).
+#[cfg(unix)]
+fn permissions(path: &Path) -> std::fs::Permissions {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::metadata(path).map(|m| m.permissions()).unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644))
 }
 
 #[cfg(test)]

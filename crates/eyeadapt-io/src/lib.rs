@@ -253,11 +253,12 @@ pub fn write_sdr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]], 
     atomic::write_atomically(path, |w| sdr::encode(w, width, height, pixels, format))
 }
 
-/// Write display-linear RGB in cd/m² as a half-float EXR (`whiteLuminance` = 1), atomically.
-pub fn write_exr(path: &Path, frame: &Frame) -> Result<()> {
+/// Write linear RGB as a half-float EXR, atomically; `white_luminance` is the cd/m² of (1, 1, 1) (`Some(1.0)` for
+/// display output in cd/m²).
+pub fn write_exr(path: &Path, frame: &Frame, white_luminance: Option<f32>) -> Result<()> {
     let channel = |k: usize| frame.pixels().iter().map(|p| p[k]).collect::<Vec<f32>>();
     let channels = vec![("R", channel(0)), ("G", channel(1)), ("B", channel(2))];
-    atomic::write_atomically(path, |w| exr::encode(w, frame.width(), frame.height(), channels, true, Some(1.0)))
+    atomic::write_atomically(path, |w| exr::encode(w, frame.width(), frame.height(), channels, true, white_luminance))
 }
 
 /// Write named planes (e.g. the adaptation maps, cd/m²) as an f32 EXR, atomically.

@@ -175,7 +175,7 @@ fn blur_space(grid: &mut Vec<[f32; 2]>, l: &Layout, taps: &[f32]) {
     // Along x, within each grid row.
     grid.par_chunks_mut(row_len).for_each_init(
         || vec![[0.0f32; 2]; row_len],
-        |row, copy| {
+        |copy, row| {
             copy.copy_from_slice(row);
             for gx in 0..l.gw as i64 {
                 let out = &mut row[gx as usize * l.gz..(gx as usize + 1) * l.gz];
@@ -226,4 +226,51 @@ fn slice(grid: &[[f32; 2]], l: &Layout, x: usize, y: usize, z: f32) -> Option<f3
         }
     }
     (acc[1] > 1e-30).then(|| acc[0] / acc[1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A noisy step (10 to 100 cd/m², ±15% noise, a vertical gradient): the case the relative range kernel is for.
+    fn noisy_step(w: usize, h: usize) -> Plane {
+        let mut seed = 1u64;
+        let mut v = Vec::with_capacity(w * h);
+        for y in 0..h {
+            for x in 0..w {
+                seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                let noise = (seed >> 33) as f32 / (1u64 << 31) as f32 - 0.5;
+                let base = if x < w / 2 { 10.0 } else { 100.0 } * (1.0 + 0.02 * y as f32);
+                v.push(base * (1.0 + 0.3 * noise));
+            }
+        }
+        Plane::new(w, h, v).unwrap()
+    }
+
+    #[test]
+    fn grid_matches_exact_within_a_quarter_percent() {
+        let p = noisy_step(120, 80);
+        for sigma_s in [4.0, 8.0] {
+            let k = BilateralKernel { sigma_s, sigma_g_relative: 0.15 };
+            let (e, g) = (Exact.filter(&p, &k), BilateralGrid::default().filter(&p, &k));
+            let worst = e.values().iter().zip(g.values()).map(|(a, b)| (b / a - 1.0).abs()).fold(0.0, f32::max);
+            // Measured: max 0.16% at both sigmas.
+            assert!(worst < 2.5e-3, "sigma_s {sigma_s}: relative error {worst}");
+        }
+    }
+
+    #[test]
+    fn tiny_and_one_pixel_wide_images() {
+        for (w, h) in [(1, 1), (1, 40), (40, 1), (3, 2)] {
+            let p = noisy_step(w, h);
+            for sigma_s in [0.5, 3.0, 30.0] {
+                let k = BilateralKernel { sigma_s, sigma_g_relative: 0.15 };
+                let g = BilateralGrid::default().filter(&p, &k);
+                let e = Exact.filter(&p, &k);
+                for (a, b) in e.values().iter().zip(g.values()) {
+                    assert!(b.is_finite() && (b / a - 1.0).abs() < 0.01, "{w}x{h} sigma {sigma_s}: {a} vs {b}");
+                }
+            }
+        }
+    }
 }
