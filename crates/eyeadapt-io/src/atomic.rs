@@ -20,9 +20,7 @@ pub fn write_atomically(
     builder.prefix(".eyeadapt-").suffix(".part");
     #[cfg(unix)]
     builder.permissions(permissions(path));
-    let mut tmp = builder
-        .tempfile_in(dir)
-        .map_err(|e| err(e.into()))?;
+    let mut tmp = builder.tempfile_in(dir).map_err(|e| err(e.into()))?;
     {
         let mut buf = BufWriter::new(tmp.as_file_mut());
         write(&mut buf).map_err(err)?;
@@ -38,7 +36,9 @@ pub fn write_atomically(
 #[cfg(unix)]
 fn permissions(path: &Path) -> std::fs::Permissions {
     use std::os::unix::fs::PermissionsExt;
-    std::fs::metadata(path).map(|m| m.permissions()).unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644))
+    std::fs::metadata(path)
+        .map(|m| m.permissions())
+        .unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644))
 }
 
 #[cfg(test)]
@@ -56,7 +56,11 @@ mod tests {
         });
         assert!(r.is_err());
         assert_eq!(std::fs::read(&target).unwrap(), b"old");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "temporary file removed");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "temporary file removed"
+        );
         write_atomically(&target, |w| Ok(w.write_all(b"new")?)).unwrap();
         assert_eq!(std::fs::read(&target).unwrap(), b"new");
     }

@@ -4,8 +4,8 @@
 
 use crate::error::{invalid, ErrorKind};
 use crate::limits::Limits;
-use eyeadapt_model::colour::Chromaticities;
 use exr::prelude::*;
+use eyeadapt_model::colour::Chromaticities;
 use std::io::{Seek, Write};
 use std::path::Path;
 
@@ -18,6 +18,9 @@ pub enum Crop {
     /// The data window only.
     Data,
 }
+
+/// A window of an OpenEXR image: x, y of the top-left pixel, width, height.
+pub type Window = (i32, i32, usize, usize);
 
 /// A decoded OpenEXR part: pixels in file units, top row first.
 #[derive(Debug)]
@@ -45,15 +48,17 @@ pub struct Exr {
     /// Index of the part read.
     pub part: usize,
     /// Data window (x, y, width, height).
-    pub data_window: (i32, i32, usize, usize),
+    pub data_window: Window,
     /// Display window (x, y, width, height).
-    pub display_window: (i32, i32, usize, usize),
+    pub display_window: Window,
 }
 
 fn exr_error(e: exr::error::Error) -> ErrorKind {
     match e {
         exr::error::Error::NotSupported(what) => ErrorKind::Unsupported(format!("OpenEXR {what}")),
-        exr::error::Error::Io(io) if io.kind() != std::io::ErrorKind::UnexpectedEof => ErrorKind::Io(io),
+        exr::error::Error::Io(io) if io.kind() != std::io::ErrorKind::UnexpectedEof => {
+            ErrorKind::Io(io)
+        }
         other => invalid(format!("OpenEXR: {other}")),
     }
 }
@@ -75,11 +80,19 @@ fn pick_channels(names: &[String]) -> Option<Vec<String>> {
     if has("Y") {
         return Some(vec!["Y".into()]);
     }
-    names.iter().find(|c| c.ends_with(".Y")).map(|c| vec![c.clone()])
+    names
+        .iter()
+        .find(|c| c.ends_with(".Y"))
+        .map(|c| vec![c.clone()])
 }
 
 /// Decode one part of an OpenEXR file: `part` by name, else the first part with RGB or Y channels.
-pub fn decode(path: &Path, part: Option<&str>, crop: Crop, limits: &Limits) -> std::result::Result<Exr, ErrorKind> {
+pub fn decode(
+    path: &Path,
+    part: Option<&str>,
+    crop: Crop,
+    limits: &Limits,
+) -> std::result::Result<Exr, ErrorKind> {
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(exr_error)?;
     let names = |h: &exr::meta::header::Header| -> Vec<String> {
         h.channels.list.iter().map(|c| c.name.to_string()).collect()
@@ -87,12 +100,19 @@ pub fn decode(path: &Path, part: Option<&str>, crop: Crop, limits: &Limits) -> s
     let parts: Vec<String> = meta
         .headers
         .iter()
-        .map(|h| h.own_attributes.layer_name.as_ref().map(|t| t.to_string()).unwrap_or_default())
+        .map(|h| {
+            h.own_attributes
+                .layer_name
+                .as_ref()
+                .map(|t| t.to_string())
+                .unwrap_or_default()
+        })
         .collect();
     let index = match part {
-        Some(p) => parts.iter().position(|n| n == p).ok_or_else(|| {
-            invalid(format!("no part named '{p}' (parts: {})", parts.join(", ")))
-        })?,
+        Some(p) => parts
+            .iter()
+            .position(|n| n == p)
+            .ok_or_else(|| invalid(format!("no part named '{p}' (parts: {})", parts.join(", "))))?,
         None => meta
             .headers
             .iter()
@@ -104,20 +124,35 @@ pub fn decode(path: &Path, part: Option<&str>, crop: Crop, limits: &Limits) -> s
         return Err(ErrorKind::Unsupported("deep data".into()));
     }
     let channels = names(header);
-    let used = pick_channels(&channels)
-        .ok_or_else(|| ErrorKind::Unsupported(format!("part has no R, G, B or Y channels ({})", channels.join(","))))?;
-    if header.channels.list.iter().any(|c| c.sampling != Vec2(1, 1)) {
+    let used = pick_channels(&channels).ok_or_else(|| {
+        ErrorKind::Unsupported(format!(
+            "part has no R, G, B or Y channels ({})",
+            channels.join(",")
+        ))
+    })?;
+    if header
+        .channels
+        .list
+        .iter()
+        .any(|c| c.sampling != Vec2(1, 1))
+    {
         return Err(ErrorKind::Unsupported(
             "luminance/chroma images (subsampled RY/BY channels)".into(),
         ));
     }
     for h in meta.headers.iter() {
-        limits.check(h.layer_size.width(), h.layer_size.height(), h.channels.list.len())?;
+        limits.check(
+            h.layer_size.width(),
+            h.layer_size.height(),
+            h.channels.list.len(),
+        )?;
     }
     let dw = header.shared_attributes.display_window;
     limits.check(dw.size.width(), dw.size.height(), 3)?;
     if meta.headers.iter().any(|h| h.deep) {
-        return Err(ErrorKind::Unsupported("multi-part files with deep parts".into()));
+        return Err(ErrorKind::Unsupported(
+            "multi-part files with deep parts".into(),
+        ));
     }
 
     let image = read()
@@ -147,7 +182,9 @@ pub fn decode(path: &Path, part: Option<&str>, crop: Crop, limits: &Limits) -> s
         })
         .collect::<std::result::Result<_, _>>()?;
     if samples.iter().any(|s| s.len() != lw * lh) {
-        return Err(invalid("channel sample count does not match the data window"));
+        return Err(invalid(
+            "channel sample count does not match the data window",
+        ));
     }
     let sample = |i: usize| -> [f32; 3] {
         if samples.len() == 3 {
@@ -156,7 +193,12 @@ pub fn decode(path: &Path, part: Option<&str>, crop: Crop, limits: &Limits) -> s
             [samples[0][i]; 3]
         }
     };
-    let display_window = (dw.position.x(), dw.position.y(), dw.size.width(), dw.size.height());
+    let display_window = (
+        dw.position.x(),
+        dw.position.y(),
+        dw.size.width(),
+        dw.size.height(),
+    );
     let data_window = (origin.x(), origin.y(), lw, lh);
     let (width, height, pixels) = match crop {
         Crop::Data => (lw, lh, (0..lw * lh).map(sample).collect()),
@@ -225,8 +267,19 @@ pub fn encode<W: Write + Seek>(
             AnyChannel::new(name, data)
         })
         .collect();
-    let mut attributes = LayerAttributes::default();
-    attributes.white_luminance = white_luminance;
-    let layer = Layer::new((width, height), attributes, Encoding::SMALL_LOSSLESS, AnyChannels::sort(list));
-    Image::from_layer(layer).write().non_parallel().to_buffered(out).map_err(exr_error)
+    let attributes = LayerAttributes {
+        white_luminance,
+        ..LayerAttributes::default()
+    };
+    let layer = Layer::new(
+        (width, height),
+        attributes,
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(list),
+    );
+    Image::from_layer(layer)
+        .write()
+        .non_parallel()
+        .to_buffered(out)
+        .map_err(exr_error)
 }

@@ -1,1 +1,71 @@
-fn main(){}
+//! Criterion benchmarks of the static operator on seeded synthetic scenes: the fast filter at 1 and 16 MP, the
+//! exact filter at a small size (it costs O(N sigma_s²)). `cargo bench -p eyeadapt-model`.
+#![allow(missing_docs)] // criterion_group! generates an undocumented function
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
+use eyeadapt_model::{Frame, StaticOperator};
+
+/// A scene with 16 stops of range: a window-like bright block, a smooth gradient and log-normal texture.
+fn scene(w: usize, h: usize) -> Frame {
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let pixels = (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as f32 / w as f32, (i / w) as f32 / h as f32);
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let noise = (seed >> 40) as f32 / (1u64 << 24) as f32;
+            let base = if (0.6..0.9).contains(&x) && (0.1..0.5).contains(&y) {
+                5000.0
+            } else {
+                0.05 * 1e3f32.powf(y)
+            };
+            let l = base * (0.6 + 0.8 * noise);
+            [l * 1.1, l, l * 0.8]
+        })
+        .collect();
+    Frame::new(w, h, pixels).unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let op = StaticOperator::default();
+    let mut g = c.benchmark_group("static_operator");
+    g.sample_size(10);
+    let cases: [(&str, usize, usize, &dyn AdaptationFilter); 3] = [
+        (
+            "fast",
+            1024,
+            1024,
+            &BilateralGrid {
+                spatial_samples_per_sigma: 2.0,
+                range_samples_per_sigma: 4.0,
+            },
+        ),
+        (
+            "fast",
+            4096,
+            4096,
+            &BilateralGrid {
+                spatial_samples_per_sigma: 2.0,
+                range_samples_per_sigma: 4.0,
+            },
+        ),
+        ("exact", 256, 256, &Exact),
+    ];
+    for (name, w, h, filter) in cases {
+        let s = scene(w, h);
+        g.throughput(Throughput::Elements((w * h) as u64));
+        g.bench_with_input(BenchmarkId::new(name, format!("{w}x{h}")), &s, |b, s| {
+            b.iter(|| op.map(s, filter).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default();
+    targets = bench
+}
+criterion_main!(benches);

@@ -61,7 +61,9 @@ impl Chromaticities {
         let p = primaries_matrix(self);
         let w = xy_to_xyz(self.white);
         let s = mul_vec(&invert(&p)?, w);
-        Some(std::array::from_fn(|r| std::array::from_fn(|c| p[r][c] * s[c])))
+        Some(std::array::from_fn(|r| {
+            std::array::from_fn(|c| p[r][c] * s[c])
+        }))
     }
 
     /// The matrix from linear RGB in these primaries to the working space (linear Rec. 709, D65), with a
@@ -175,10 +177,13 @@ pub fn invert(m: &Mat3) -> Option<Mat3> {
     if !det.is_finite() || det.abs() < 1e-12 {
         return None;
     }
-    Some(std::array::from_fn(|r| std::array::from_fn(|k| c(k, r) / det)))
+    Some(std::array::from_fn(|r| {
+        std::array::from_fn(|k| c(k, r) / det)
+    }))
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // matrices read best by index
 mod tests {
     use super::*;
 
@@ -187,7 +192,11 @@ mod tests {
         let m = Chromaticities::REC709.rgb_to_xyz().unwrap();
         for r in 0..3 {
             for c in 0..3 {
-                assert!((m[r][c] - XYZ_FROM_WORKING[r][c]).abs() < 2e-4, "{r},{c}: {}", m[r][c]);
+                assert!(
+                    (m[r][c] - XYZ_FROM_WORKING[r][c]).abs() < 2e-4,
+                    "{r},{c}: {}",
+                    m[r][c]
+                );
             }
         }
     }
@@ -196,7 +205,12 @@ mod tests {
     fn radiance_primaries_give_the_radiance_luminance_of_eq6() {
         // Eq. (6) as Radiance defines it: 0.265 R + 0.670 G + 0.065 B (the paper swaps two digits).
         let y = Chromaticities::RADIANCE.rgb_to_xyz().unwrap()[1];
-        assert!((y[0] - 0.265).abs() < 1e-3 && (y[1] - 0.670).abs() < 1e-3 && (y[2] - 0.065).abs() < 1e-3, "{y:?}");
+        assert!(
+            (y[0] - 0.265).abs() < 1e-3
+                && (y[1] - 0.670).abs() < 1e-3
+                && (y[2] - 0.065).abs() < 1e-3,
+            "{y:?}"
+        );
     }
 
     #[test]
@@ -228,7 +242,12 @@ mod tests {
 
     #[test]
     fn degenerate_chromaticities_are_rejected() {
-        let zero = Chromaticities { red: [0.0; 2], green: [0.0; 2], blue: [0.0; 2], white: [0.0; 2] };
+        let zero = Chromaticities {
+            red: [0.0; 2],
+            green: [0.0; 2],
+            blue: [0.0; 2],
+            white: [0.0; 2],
+        };
         assert!(!zero.is_valid());
         assert!(zero.to_working_space().is_none());
     }
