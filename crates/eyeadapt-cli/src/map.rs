@@ -134,15 +134,20 @@ fn map_one(
     op: &StaticOperator,
     filter: &dyn AdaptationFilter,
     verbose: u8,
+    bar: &ProgressBar,
 ) -> Result<()> {
     let t0 = Instant::now();
+    let stage = |what: &str| bar.set_message(format!("{}: {what}", job.input.display()));
+    stage("reading");
     let s = scene::load(&job.input, &args.input)?;
     let t_read = t0.elapsed();
+    stage("mapping");
     let mapped = op
         .map(&s.frame, filter)
         .with_context(|| format!("{}", job.input.display()))?;
     let t_map = t0.elapsed() - t_read;
     let (w, h) = (mapped.display.width(), mapped.display.height());
+    stage("writing");
     let mut clipped = None;
     match job.format {
         OutputFormat::Sdr(f) => {
@@ -175,37 +180,36 @@ fn map_one(
     }
     if verbose > 0 {
         let info = &s.image.info;
-        eprintln!(
-            "{} -> {}: {}x{} {}, calibration {} ({} cd/m² per unit), primaries {}, filter {}, sigma_s {:.1} px",
+        let total = t0.elapsed();
+        let mut report = format!(
+            "{} -> {}: {w}x{h} {}, calibration {} = {} cd/m² per unit, primaries {}, filter {}, sigma_s {:.1} px\n  \
+             read {:.0} ms, map {:.0} ms, write {:.0} ms",
             job.input.display(),
             job.output.display(),
-            w,
-            h,
             info.format,
             s.calibration.source,
             s.calibration.scale,
             info.primaries_source,
             filter.name(),
             op.kernel(w, h).sigma_s,
-        );
-        let total = t0.elapsed();
-        eprint!(
-            "  read {:.0} ms, map {:.0} ms, write {:.0} ms",
             ms(t_read),
             ms(t_map),
             ms(total - t_read - t_map)
         );
-        match clipped {
-            Some(c) => eprintln!(", {:.2}% of pixels at the display peak", 100.0 * c),
-            None => eprintln!(),
+        if let Some(c) = clipped {
+            report.push_str(&format!(
+                ", {:.2}% of pixels at the display peak",
+                100.0 * c
+            ));
         }
-        if info.sanitized.total() > 0 {
-            let z = info.sanitized;
-            eprintln!(
-                "  replaced {} NaN, {} +Inf, {} negative samples",
+        let z = info.sanitized;
+        if z.total() > 0 {
+            report.push_str(&format!(
+                "\n  replaced {} NaN, {} +Inf, {} negative samples",
                 z.nan, z.infinite, z.negative
-            );
+            ));
         }
+        bar.suspend(|| eprintln!("{report}"));
     }
     Ok(())
 }
@@ -236,8 +240,7 @@ pub fn run(args: &MapArgs, verbose: u8) -> Result<usize> {
     };
     let mut failed = 0;
     for job in &jobs {
-        bar.set_message(job.input.display().to_string());
-        if let Err(e) = map_one(job, args, &op, filter.as_ref(), verbose) {
+        if let Err(e) = map_one(job, args, &op, filter.as_ref(), verbose, &bar) {
             failed += 1;
             bar.suspend(|| eprintln!("error: {e:#}"));
         }

@@ -310,7 +310,8 @@ fn info_reports_calibration_in_precedence_order() {
         "--json",
         data.join("rgbe/cornell_box.hdr").to_str().unwrap(),
     ]);
-    assert_eq!(v[0]["calibration"], "default (179 cd/m² per unit)");
+    assert_eq!(v[0]["calibration"], "default (Radiance's 179 lm/W)");
+    assert_eq!(v[0]["scale_cd_m2_per_unit"], 179.0);
 }
 
 #[test]

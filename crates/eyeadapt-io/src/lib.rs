@@ -4,10 +4,20 @@
 //! the file says about its primaries and calibration ([`ImageInfo`]); writers are atomic ([`atomic`]). Every error
 //! names the file ([`Error`]).
 //!
+//! Load, map, save (the README's example, compiled here):
+//!
 //! ```no_run
-//! let image = eyeadapt_io::read("scene.hdr".as_ref(), &eyeadapt_io::ReadOptions::default())?;
-//! println!("{}x{} {}", image.frame.width(), image.frame.height(), image.info.format);
-//! # Ok::<(), eyeadapt_io::Error>(())
+//! use eyeadapt_model::{calibration, filter::BilateralGrid, StaticOperator};
+//!
+//! let image = eyeadapt_io::read("scene.hdr".as_ref(), &Default::default())?; // working-space RGB, file units
+//! let cal = calibration::resolve(Default::default(), image.info.calibration, &image.frame)?;
+//! let mut scene = image.frame;
+//! scene.pixels_mut().iter_mut().for_each(|p| *p = p.map(|c| c * cal.scale)); // cd/m²
+//! let op = StaticOperator::default();
+//! let mapped = op.map(&scene, &BilateralGrid::default())?; // display cd/m²
+//! let sdr: Vec<[f32; 3]> = mapped.display.pixels().iter().map(|&p| op.display.to_sdr(p)).collect();
+//! eyeadapt_io::write_sdr("scene.png".as_ref(), scene.width(), scene.height(), &sdr, eyeadapt_io::SdrFormat::Png8)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 pub mod atomic;

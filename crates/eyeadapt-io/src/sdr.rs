@@ -63,6 +63,7 @@ pub fn encode<W: Write + Seek>(
             let mut enc = png::Encoder::new(out, w, h);
             enc.set_color(png::ColorType::Rgb);
             enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+            enc.set_compression(png::Compression::Fast);
             let bytes = if format == SdrFormat::Png8 {
                 enc.set_depth(png::BitDepth::Eight);
                 quantize8(pixels)

@@ -53,7 +53,7 @@ impl std::fmt::Display for CalibrationSource {
             Self::UserSceneLuminance => "--scene-luminance",
             Self::RgbeExposure => "RGBE EXPOSURE header (179 / exposure)",
             Self::ExrWhiteLuminance => "EXR whiteLuminance attribute",
-            Self::Default => "default (179 cd/m² per unit)",
+            Self::Default => "default (Radiance's 179 lm/W)",
         })
     }
 }
