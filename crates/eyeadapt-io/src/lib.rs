@@ -110,7 +110,10 @@ fn sniff(head: &[u8]) -> Option<Kind> {
         Some(Kind::Rgbe)
     } else if head.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
         Some(Kind::Exr)
-    } else if head.starts_with(b"PF") || head.starts_with(b"Pf") {
+    } else if [b"PF", b"Pf", b"PH", b"Ph"]
+        .iter()
+        .any(|m| head.starts_with(*m))
+    {
         Some(Kind::Pfm)
     } else {
         None
@@ -199,10 +202,13 @@ fn decode(
             } else {
                 "big-endian"
             };
-            info.format = format!(
-                "PFM ({}, {order})",
-                if p.grey { "grey Pf" } else { "RGB PF" }
-            );
+            let kind = match (p.grey, p.half) {
+                (false, false) => "RGB PF",
+                (true, false) => "grey Pf",
+                (false, true) => "RGB half PH",
+                (true, true) => "grey half Ph",
+            };
+            info.format = format!("PFM ({kind}, {order})");
             if p.grey {
                 info.channels = vec!["Y".into()];
             }

@@ -1,5 +1,5 @@
-//! Portable Float Map reader: `PF` (RGB) and `Pf` (grey), either byte order (negative scale = little-endian),
-//! rows stored bottom-up.
+//! Portable Float Map reader: `PF` (RGB) and `Pf` (grey) with f32 samples, and their half-float variants `PH` / `Ph`
+//! (PHM); either byte order (negative scale = little-endian), rows stored bottom-up, `#` comment lines in the header.
 
 use crate::error::{invalid, ErrorKind};
 use crate::limits::Limits;
@@ -17,6 +17,8 @@ pub struct Pfm {
     pub grey: bool,
     /// Little-endian samples.
     pub little_endian: bool,
+    /// Half-float samples (`PH`/`Ph`).
+    pub half: bool,
 }
 
 /// Decode a PFM held in memory.
@@ -24,8 +26,17 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
     // Header: three whitespace-separated tokens after the magic, then exactly one whitespace byte.
     let mut pos = 0;
     let mut token = || -> Result<String, ErrorKind> {
-        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
-            pos += 1;
+        loop {
+            while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+                pos += 1;
+            }
+            if pos < bytes.len() && bytes[pos] == b'#' {
+                while pos < bytes.len() && bytes[pos] != b'\n' {
+                    pos += 1;
+                }
+            } else {
+                break;
+            }
         }
         let start = pos;
         while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() && pos - start < 64 {
@@ -36,9 +47,11 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
         }
         Ok(String::from_utf8_lossy(&bytes[start..pos]).into_owned())
     };
-    let grey = match token()?.as_str() {
-        "PF" => false,
-        "Pf" => true,
+    let (grey, half) = match token()?.as_str() {
+        "PF" => (false, false),
+        "Pf" => (true, false),
+        "PH" => (false, true),
+        "Ph" => (true, true),
         other => return Err(invalid(format!("not a PFM (magic '{other}')"))),
     };
     let dim = |t: String| t.parse::<usize>().ok().filter(|&v| v > 0);
@@ -51,7 +64,8 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
     pos += 1; // the single whitespace byte after the scale
     let channels = if grey { 1 } else { 3 };
     limits.check(width, height, channels)?;
-    let need = width * height * channels * 4;
+    let bytes_per_sample = if half { 2 } else { 4 };
+    let need = width * height * channels * bytes_per_sample;
     let data = bytes.get(pos..).unwrap_or(&[]);
     if data.len() < need {
         return Err(invalid(format!(
@@ -61,6 +75,15 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
     }
     let little_endian = scale < 0.0;
     let sample = |i: usize| {
+        if half {
+            let b = [data[2 * i], data[2 * i + 1]];
+            let bits = if little_endian {
+                u16::from_le_bytes(b)
+            } else {
+                u16::from_be_bytes(b)
+            };
+            return half::f16::from_bits(bits).to_f32();
+        }
         let b = [
             data[4 * i],
             data[4 * i + 1],
@@ -90,6 +113,7 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
         pixels,
         grey,
         little_endian,
+        half,
     })
 }
 
@@ -116,6 +140,16 @@ mod tests {
         let p = decode(&be, &Limits::default()).unwrap();
         assert!(p.grey && !p.little_endian);
         assert_eq!(p.pixels, vec![[0.5; 3], [0.25; 3]]);
+    }
+
+    #[test]
+    fn half_floats_and_comments() {
+        // 1.0 = 0x3c00, 0.5 = 0x3800 in IEEE half.
+        let mut v = b"Ph\n# a comment\n2 1\n-1.0\n".to_vec();
+        v.extend_from_slice(&[0x00, 0x3c, 0x00, 0x38]);
+        let p = decode(&v, &Limits::default()).unwrap();
+        assert!(p.half && p.grey);
+        assert_eq!(p.pixels, vec![[1.0; 3], [0.5; 3]]);
     }
 
     #[test]
