@@ -2,9 +2,7 @@
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use eyeadapt_model::calibration::UserCalibration;
-use eyeadapt_model::display::{
-    Display, Highlights, DEFAULT_ADAPTATION, DEFAULT_KNEE, DEFAULT_PEAK,
-};
+use eyeadapt_model::display::{Display, Highlights, DEFAULT_ADAPTATION, DEFAULT_KNEE, DEFAULT_PEAK};
 use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
 use eyeadapt_model::local::{SpatialSigma, SIGMA_G_RELATIVE, SIGMA_S_RELATIVE};
 use eyeadapt_model::StaticOperator;
@@ -212,13 +210,7 @@ pub struct MapArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Output file (one input only); the type follows the extension: .png .jpg .tif/.tiff .exr.
-    #[arg(
-        short,
-        long,
-        value_name = "OUT",
-        conflicts_with = "out_dir",
-        required_unless_present = "out_dir"
-    )]
+    #[arg(short, long, value_name = "OUT", conflicts_with = "out_dir", required_unless_present = "out_dir")]
     pub output: Option<PathBuf>,
     /// Output folder for a batch: each input becomes `DIR/NAME.FORMAT`.
     #[arg(long, value_name = "DIR")]

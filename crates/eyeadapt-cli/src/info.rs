@@ -35,12 +35,7 @@ struct Report {
 
 fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
     let s = scene::load(path, &args.input)?;
-    let mut y: Vec<f32> = s
-        .frame
-        .pixels()
-        .iter()
-        .map(|&p| colour::photopic(p).max(0.0))
-        .collect();
+    let mut y: Vec<f32> = s.frame.pixels().iter().map(|&p| colour::photopic(p).max(0.0)).collect();
     y.sort_unstable_by(f32::total_cmp);
     let n = y.len();
     let at = |q: f64| y[((n - 1) as f64 * q).round() as usize];
@@ -52,10 +47,7 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
         (q(0.999) / q(0.001)).log2()
     };
     // Classes by the mesopic factor of Eq. (11): scotopic where mes = 0, photopic where mes = 1.
-    let (lo, hi) = (
-        10f32.powf(LOG_SCOTOPIC_LIMIT),
-        10f32.powf(LOG_SCOTOPIC_LIMIT + LOG_MESOPIC_WIDTH),
-    );
+    let (lo, hi) = (10f32.powf(LOG_SCOTOPIC_LIMIT), 10f32.powf(LOG_SCOTOPIC_LIMIT + LOG_MESOPIC_WIDTH));
     let frac = |f: &dyn Fn(f32) -> bool| y.iter().filter(|&&v| f(v)).count() as f32 / n as f32;
     let win = |w: eyeadapt_io::exr::Window| [w.0.into(), w.1.into(), w.2 as i64, w.3 as i64];
     let info = &s.image.info;
@@ -90,28 +82,18 @@ fn print_text(r: &Report) {
     println!("  size         {}x{}", r.width, r.height);
     println!("  channels     {}", r.channels.join(","));
     if r.parts.len() > 1 {
-        println!(
-            "  parts        {} (read: {})",
-            r.parts.join(", "),
-            r.part.unwrap_or(0)
-        );
+        println!("  parts        {} (read: {})", r.parts.join(", "), r.part.unwrap_or(0));
     }
     if let (Some(d), Some(w)) = (r.data_window, r.display_window) {
         println!("  windows      data {d:?}, display {w:?} (x, y, w, h)");
     }
     println!("  primaries    {}", r.primaries);
-    println!(
-        "  calibration  {} = {} cd/m² per unit",
-        r.calibration, r.scale_cd_m2_per_unit
-    );
+    println!("  calibration  {} = {} cd/m² per unit", r.calibration, r.scale_cd_m2_per_unit);
     println!(
         "  luminance    min {:.3e}  median {:.3e}  max {:.3e}  log-average {:.3e} cd/m²",
         r.luminance_min, r.luminance_median, r.luminance_max, r.log_average
     );
-    println!(
-        "  range        {:.1} stops (p0.1-p99.9)",
-        r.dynamic_range_stops
-    );
+    println!("  range        {:.1} stops (p0.1-p99.9)", r.dynamic_range_stops);
     println!(
         "  pixels       scotopic {:.1}%  mesopic {:.1}%  photopic {:.1}%",
         100.0 * r.fraction_scotopic,
@@ -119,10 +101,7 @@ fn print_text(r: &Report) {
         100.0 * r.fraction_photopic
     );
     if r.replaced_samples > 0 {
-        println!(
-            "  replaced     {} NaN/Inf/negative samples",
-            r.replaced_samples
-        );
+        println!("  replaced     {} NaN/Inf/negative samples", r.replaced_samples);
     }
 }
 
@@ -141,10 +120,7 @@ pub fn run(args: &InfoArgs) -> usize {
         }
     }
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&reports).expect("plain data serializes")
-        );
+        println!("{}", serde_json::to_string_pretty(&reports).expect("plain data serializes"));
     }
     failed
 }

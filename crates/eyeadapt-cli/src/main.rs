@@ -14,20 +14,11 @@ fn main() -> ExitCode {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() {
-                ExitCode::from(2)
-            } else {
-                ExitCode::SUCCESS
-            };
+            return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
         }
     };
     if let Some(n) = cli.threads {
-        if n == 0
-            || rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build_global()
-                .is_err()
-        {
+        if n == 0 || rayon::ThreadPoolBuilder::new().num_threads(n).build_global().is_err() {
             eprintln!("error: --threads must be at least 1");
             return ExitCode::from(2);
         }

@@ -44,11 +44,7 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
     let depth16 = args.depth == "16";
     let outputs: Vec<PathBuf> = match (&args.output, &args.out_dir) {
         (Some(o), _) if inputs.len() == 1 => vec![o.clone()],
-        (Some(_), _) => {
-            return Err(Usage(
-                "-o takes one input; use --out-dir for several".into(),
-            ))
-        }
+        (Some(_), _) => return Err(Usage("-o takes one input; use --out-dir for several".into())),
         (None, Some(dir)) => {
             let (ext, _) = args.format.extension();
             let stem = |i: &PathBuf| i.file_stem().unwrap_or(i.as_os_str()).to_owned();
@@ -57,11 +53,7 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
                 .map(|i| {
                     // Inputs that share a stem (scene.exr, scene.hdr) keep their extension: scene.exr.png.
                     let shared = inputs.iter().filter(|j| stem(j) == stem(i)).count() > 1;
-                    let name = if shared {
-                        i.file_name().unwrap_or(i.as_os_str()).to_owned()
-                    } else {
-                        stem(i)
-                    };
+                    let name = if shared { i.file_name().unwrap_or(i.as_os_str()).to_owned() } else { stem(i) };
                     let mut name = name;
                     name.push(".");
                     name.push(ext);
@@ -77,42 +69,19 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
     let mut jobs = Vec::new();
     for (input, output) in inputs.iter().zip(outputs) {
         let (_, png16) = args.format.extension();
-        let format = OutputFormat::from_path(
-            &output,
-            depth16 || (args.out_dir.is_some() && png16),
-            args.quality,
-        )
-        .ok_or_else(|| {
-            Usage(format!(
-                "{}: unknown output type (use .png .jpg .tif .exr)",
-                output.display()
-            ))
-        })?;
+        let format = OutputFormat::from_path(&output, depth16 || (args.out_dir.is_some() && png16), args.quality)
+            .ok_or_else(|| Usage(format!("{}: unknown output type (use .png .jpg .tif .exr)", output.display())))?;
         if let Some(clash) = inputs.iter().find(|i| same_file(i, &output)) {
-            return Err(Usage(format!(
-                "{}: output would overwrite the input {}",
-                output.display(),
-                clash.display()
-            )));
+            return Err(Usage(format!("{}: output would overwrite the input {}", output.display(), clash.display())));
         }
         if jobs.iter().any(|j: &Job| j.output == output) {
-            return Err(Usage(format!(
-                "{}: two inputs would write this same output",
-                output.display()
-            )));
+            return Err(Usage(format!("{}: two inputs would write this same output", output.display())));
         }
-        jobs.push(Job {
-            input: input.clone(),
-            output,
-            format,
-        });
+        jobs.push(Job { input: input.clone(), output, format });
     }
     if let Some(a) = &args.save_adaptation {
         if inputs.iter().any(|i| same_file(i, a)) || jobs.iter().any(|j| j.output == *a) {
-            return Err(Usage(format!(
-                "{}: adaptation map would overwrite another file",
-                a.display()
-            )));
+            return Err(Usage(format!("{}: adaptation map would overwrite another file", a.display())));
         }
     }
     Ok(jobs)
@@ -122,10 +91,7 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
 fn clipped_fraction(sdr: &[[f32; 3]]) -> f32 {
     let top = (254.5f32 / 255.0).powf(2.4); // linear value of the last sRGB step, roughly
     let top = top.min(0.995);
-    sdr.iter()
-        .filter(|p| p[0].max(p[1]).max(p[2]) >= top)
-        .count() as f32
-        / sdr.len() as f32
+    sdr.iter().filter(|p| p[0].max(p[1]).max(p[2]) >= top).count() as f32 / sdr.len() as f32
 }
 
 fn map_one(
@@ -142,40 +108,23 @@ fn map_one(
     let s = scene::load(&job.input, &args.input)?;
     let t_read = t0.elapsed();
     stage("mapping");
-    let mapped = op
-        .map(&s.frame, filter)
-        .with_context(|| format!("{}", job.input.display()))?;
+    let mapped = op.map(&s.frame, filter).with_context(|| format!("{}", job.input.display()))?;
     let t_map = t0.elapsed() - t_read;
     let (w, h) = (mapped.display.width(), mapped.display.height());
     stage("writing");
     let mut clipped = None;
     match job.format {
         OutputFormat::Sdr(f) => {
-            let sdr: Vec<[f32; 3]> = mapped
-                .display
-                .pixels()
-                .iter()
-                .map(|&p| op.display.to_sdr(p))
-                .collect();
+            let sdr: Vec<[f32; 3]> = mapped.display.pixels().iter().map(|&p| op.display.to_sdr(p)).collect();
             clipped = Some(clipped_fraction(&sdr));
             eyeadapt_io::write_sdr(&job.output, w, h, &sdr, f)?;
         }
         OutputFormat::Exr => eyeadapt_io::write_exr(&job.output, &mapped.display, Some(1.0))?,
     }
     if let Some(path) = &args.save_adaptation {
-        let mes: Vec<f32> = mapped
-            .adaptation
-            .cone
-            .values()
-            .iter()
-            .map(|&v| mesopic_factor(v))
-            .collect();
+        let mes: Vec<f32> = mapped.adaptation.cone.values().iter().map(|&v| mesopic_factor(v)).collect();
         let mes = Plane::new(w, h, mes).expect("same size");
-        let planes = [
-            ("I_A_cone", &mapped.adaptation.cone),
-            ("I_A_rod", &mapped.adaptation.rod),
-            ("mesopic", &mes),
-        ];
+        let planes = [("I_A_cone", &mapped.adaptation.cone), ("I_A_rod", &mapped.adaptation.rod), ("mesopic", &mes)];
         eyeadapt_io::write_planes(path, &planes)?;
     }
     if verbose > 0 {
@@ -197,17 +146,12 @@ fn map_one(
             ms(total - t_read - t_map)
         );
         if let Some(c) = clipped {
-            report.push_str(&format!(
-                ", {:.2}% of pixels at the display peak",
-                100.0 * c
-            ));
+            report.push_str(&format!(", {:.2}% of pixels at the display peak", 100.0 * c));
         }
         let z = info.sanitized;
         if z.total() > 0 {
-            report.push_str(&format!(
-                "\n  replaced {} NaN, {} +Inf, {} negative samples",
-                z.nan, z.infinite, z.negative
-            ));
+            report
+                .push_str(&format!("\n  replaced {} NaN, {} +Inf, {} negative samples", z.nan, z.infinite, z.negative));
         }
         bar.suspend(|| eprintln!("{report}"));
     }
@@ -229,10 +173,8 @@ pub fn run(args: &MapArgs, verbose: u8) -> Result<usize> {
     let bar = if jobs.len() > 1 && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(jobs.len() as u64);
         b.set_style(
-            ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} {wide_msg} [{elapsed_precise}<{eta_precise}]",
-            )
-            .expect("valid template"),
+            ProgressStyle::with_template("{bar:40} {pos}/{len} {wide_msg} [{elapsed_precise}<{eta_precise}]")
+                .expect("valid template"),
         );
         b
     } else {

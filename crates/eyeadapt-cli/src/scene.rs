@@ -20,17 +20,9 @@ pub struct Scene {
 /// Read `path` and calibrate it as `input` says.
 pub fn load(path: &Path, input: &InputArgs) -> Result<Scene> {
     let image = eyeadapt_io::read(path, &input.read_options())?;
-    let calibration =
-        calibration::resolve(input.calibration(), image.info.calibration, &image.frame)
-            .with_context(|| format!("{}: calibration", path.display()))?;
+    let calibration = calibration::resolve(input.calibration(), image.info.calibration, &image.frame)
+        .with_context(|| format!("{}: calibration", path.display()))?;
     let mut frame = image.frame.clone();
-    frame
-        .pixels_mut()
-        .iter_mut()
-        .for_each(|p| *p = p.map(|c| c * calibration.scale));
-    Ok(Scene {
-        image,
-        calibration,
-        frame,
-    })
+    frame.pixels_mut().iter_mut().for_each(|p| *p = p.map(|c| c * calibration.scale));
+    Ok(Scene { image, calibration, frame })
 }

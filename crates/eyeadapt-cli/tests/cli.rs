@@ -6,10 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn run(args: &[&str]) -> Output {
-    Command::new(common::bin())
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    Command::new(common::bin()).args(args).output().expect("the binary runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -22,19 +19,14 @@ fn example() -> PathBuf {
 
 /// 8-bit RGB of a PNG/JPEG/TIFF written by the tool.
 fn rgb8(path: &Path) -> image::RgbImage {
-    image::open(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .to_rgb8()
+    image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8()
 }
 
 fn saturation(img: &image::RgbImage) -> f64 {
     let s: f64 = img
         .pixels()
         .map(|p| {
-            let (mx, mn) = (
-                p.0.iter().max().copied().unwrap(),
-                p.0.iter().min().copied().unwrap(),
-            );
+            let (mx, mn) = (p.0.iter().max().copied().unwrap(), p.0.iter().min().copied().unwrap());
             if mx == 0 {
                 0.0
             } else {
@@ -49,74 +41,31 @@ fn saturation(img: &image::RgbImage) -> f64 {
 fn maps_every_still_of_the_shared_data() {
     let out = tempfile::tempdir().unwrap();
     let stills = common::stills();
-    let mut args = vec![
-        "map".to_string(),
-        "--out-dir".into(),
-        out.path().display().to_string(),
-    ];
+    let mut args = vec!["map".to_string(), "--out-dir".into(), out.path().display().to_string()];
     args.extend(stills.iter().map(|p| p.display().to_string()));
     let o = Command::new(common::bin()).args(&args).output().unwrap();
     let err = stderr(&o);
     assert!(!err.contains("panicked"), "{err}");
-    let unsupported = stills
-        .iter()
-        .filter(|p| common::is_luminance_chroma(&p.to_string_lossy()))
-        .count();
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "luminance/chroma files fail, the rest succeed: {err}"
-    );
-    assert_eq!(
-        err.lines()
-            .filter(|l| l.contains("not supported yet"))
-            .count(),
-        unsupported,
-        "{err}"
-    );
-    assert_eq!(
-        err.lines().count(),
-        unsupported,
-        "only the unsupported files fail: {err}"
-    );
-    for still in stills
-        .iter()
-        .filter(|p| !common::is_luminance_chroma(&p.to_string_lossy()))
-    {
+    let unsupported = stills.iter().filter(|p| common::is_luminance_chroma(&p.to_string_lossy())).count();
+    assert_eq!(o.status.code(), Some(1), "luminance/chroma files fail, the rest succeed: {err}");
+    assert_eq!(err.lines().filter(|l| l.contains("not supported yet")).count(), unsupported, "{err}");
+    assert_eq!(err.lines().count(), unsupported, "only the unsupported files fail: {err}");
+    for still in stills.iter().filter(|p| !common::is_luminance_chroma(&p.to_string_lossy())) {
         let name = still.file_name().unwrap().to_string_lossy().to_string();
         let stem = still.file_stem().unwrap().to_string_lossy().to_string();
-        let shared = stills
-            .iter()
-            .filter(|p| p.file_stem() == still.file_stem())
-            .count()
-            > 1;
-        let png = out.path().join(if shared {
-            format!("{name}.png")
-        } else {
-            format!("{stem}.png")
-        });
+        let shared = stills.iter().filter(|p| p.file_stem() == still.file_stem()).count() > 1;
+        let png = out.path().join(if shared { format!("{name}.png") } else { format!("{stem}.png") });
         let img = rgb8(&png);
         let info = eyeadapt_io::read(still, &Default::default()).unwrap();
-        assert_eq!(
-            (img.width() as usize, img.height() as usize),
-            (info.frame.width(), info.frame.height()),
-            "{name}"
-        );
+        assert_eq!((img.width() as usize, img.height() as usize), (info.frame.width(), info.frame.height()), "{name}");
         let values: Vec<u8> = img.as_raw().clone();
         let mean = values.iter().map(|&v| f64::from(v)).sum::<f64>() / values.len() as f64;
         let (lo, hi) = (values.iter().min().unwrap(), values.iter().max().unwrap());
-        let clipped = img.pixels().filter(|p| p.0.contains(&255)).count() as f64
-            / f64::from(img.width() * img.height());
+        let clipped =
+            img.pixels().filter(|p| p.0.contains(&255)).count() as f64 / f64::from(img.width() * img.height());
         assert!(hi > lo, "{name}: constant output");
-        assert!(
-            (40.0..=235.0).contains(&mean),
-            "{name}: mean code {mean:.1}"
-        );
-        assert!(
-            clipped < 0.02,
-            "{name}: {:.2}% of pixels at the display peak",
-            100.0 * clipped
-        );
+        assert!((40.0..=235.0).contains(&mean), "{name}: mean code {mean:.1}");
+        assert!(clipped < 0.02, "{name}: {:.2}% of pixels at the display peak", 100.0 * clipped);
     }
     let leftovers: Vec<_> = std::fs::read_dir(out.path())
         .unwrap()
@@ -146,43 +95,18 @@ fn every_output_format_of_the_bundled_example() {
     let png8 = image::open(dir.path().join("a.png")).unwrap();
     assert_eq!(png8.color(), image::ColorType::Rgb8);
     assert_eq!((png8.width(), png8.height()), (322, 437));
-    assert_eq!(
-        image::open(dir.path().join("b.png")).unwrap().color(),
-        image::ColorType::Rgb16
-    );
-    assert_eq!(
-        image::open(dir.path().join("d.tiff")).unwrap().color(),
-        image::ColorType::Rgb16
-    );
+    assert_eq!(image::open(dir.path().join("b.png")).unwrap().color(), image::ColorType::Rgb16);
+    assert_eq!(image::open(dir.path().join("d.tiff")).unwrap().color(), image::ColorType::Rgb16);
     let jpg = rgb8(&dir.path().join("c.jpg"));
     let png = png8.to_rgb8();
-    let mean_diff = jpg
-        .as_raw()
-        .iter()
-        .zip(png.as_raw())
-        .map(|(a, b)| f64::from(a.abs_diff(*b)))
-        .sum::<f64>()
+    let mean_diff = jpg.as_raw().iter().zip(png.as_raw()).map(|(a, b)| f64::from(a.abs_diff(*b))).sum::<f64>()
         / png.as_raw().len() as f64;
     assert!(mean_diff < 6.0, "JPEG close to the PNG: {mean_diff}");
-    assert!(
-        std::fs::read(dir.path().join("a.png"))
-            .unwrap()
-            .windows(4)
-            .any(|w| w == b"sRGB"),
-        "sRGB chunk"
-    );
+    assert!(std::fs::read(dir.path().join("a.png")).unwrap().windows(4).any(|w| w == b"sRGB"), "sRGB chunk");
     // EXR: display-linear cd/m², never above what the model gives, and with the SDR peak not applied.
     let exr = eyeadapt_io::read(&dir.path().join("e.exr"), &Default::default()).unwrap();
-    let max = exr
-        .frame
-        .pixels()
-        .iter()
-        .flatten()
-        .fold(0.0f32, |a, &b| a.max(b));
-    assert!(
-        max > 100.0 && max.is_finite(),
-        "the bright window exceeds a 100 cd/m² display: {max}"
-    );
+    let max = exr.frame.pixels().iter().flatten().fold(0.0f32, |a, &b| a.max(b));
+    assert!(max > 100.0 && max.is_finite(), "the bright window exceeds a 100 cd/m² display: {max}");
     assert_eq!(exr.info.calibration.exr_white_luminance, Some(1.0));
 }
 
@@ -198,34 +122,13 @@ fn usage_errors_exit_2_and_write_nothing() {
     let o = run(&["map", copy.to_str().unwrap(), "-o", copy.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("overwrite the input"), "{}", stderr(&o));
-    assert_eq!(
-        std::fs::read(&copy).unwrap(),
-        before,
-        "the input is untouched"
-    );
-    let o = run(&[
-        "map",
-        copy.to_str().unwrap(),
-        "-o",
-        dir.path().join("x.bmp").to_str().unwrap(),
-    ]);
+    assert_eq!(std::fs::read(&copy).unwrap(), before, "the input is untouched");
+    let o = run(&["map", copy.to_str().unwrap(), "-o", dir.path().join("x.bmp").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    let o = run(&[
-        "map",
-        copy.to_str().unwrap(),
-        ex.to_str().unwrap(),
-        "-o",
-        "x.png",
-    ]);
+    let o = run(&["map", copy.to_str().unwrap(), ex.to_str().unwrap(), "-o", "x.png"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = run(&[
-        "map",
-        copy.to_str().unwrap(),
-        "-o",
-        dir.path().join("y.png").to_str().unwrap(),
-        "--display-peak",
-        "-5",
-    ]);
+    let o =
+        run(&["map", copy.to_str().unwrap(), "-o", dir.path().join("y.png").to_str().unwrap(), "--display-peak", "-5"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(!dir.path().join("y.png").exists());
     let o = run(&["--help"]);
@@ -236,26 +139,13 @@ fn usage_errors_exit_2_and_write_nothing() {
 fn a_broken_file_is_reported_and_the_batch_goes_on() {
     let dir = tempfile::tempdir().unwrap();
     let broken = dir.path().join("broken.hdr");
-    std::fs::write(
-        &broken,
-        b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100 +X 100\n\x02\x02",
-    )
-    .unwrap();
+    std::fs::write(&broken, b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100 +X 100\n\x02\x02").unwrap();
     let out = dir.path().join("out");
     let ex = example();
-    let o = run(&[
-        "map",
-        broken.to_str().unwrap(),
-        ex.to_str().unwrap(),
-        "--out-dir",
-        out.to_str().unwrap(),
-    ]);
+    let o = run(&["map", broken.to_str().unwrap(), ex.to_str().unwrap(), "--out-dir", out.to_str().unwrap()]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("broken.hdr") && err.contains("truncated"),
-        "{err}"
-    );
+    assert!(err.contains("broken.hdr") && err.contains("truncated"), "{err}");
     assert!(!err.contains("panicked"));
     assert!(out.join("desk.png").exists() && !out.join("broken.png").exists());
     let o = run(&["info", dir.path().join("missing.exr").to_str().unwrap()]);
@@ -272,12 +162,7 @@ fn info_reports_calibration_in_precedence_order() {
         assert!(o.status.success(), "{}", stderr(&o));
         serde_json::from_slice(&o.stdout).unwrap()
     };
-    let v = json(&[
-        "info",
-        "--json",
-        tree.to_str().unwrap(),
-        data.join("rgbe/belgium.hdr").to_str().unwrap(),
-    ]);
+    let v = json(&["info", "--json", tree.to_str().unwrap(), data.join("rgbe/belgium.hdr").to_str().unwrap()]);
     assert_eq!(v[0]["calibration"], "EXR whiteLuminance attribute");
     assert_eq!(v[1]["calibration"], "RGBE EXPOSURE header (179 / exposure)");
     let f = v[0]["fraction_scotopic"].as_f64().unwrap()
@@ -286,30 +171,10 @@ fn info_reports_calibration_in_precedence_order() {
     assert!((f - 1.0).abs() < 1e-5);
     assert!(v[0]["dynamic_range_stops"].as_f64().unwrap() > 10.0);
     let v = json(&["info", "--json", "--scale", "2", tree.to_str().unwrap()]);
-    assert_eq!(
-        (
-            v[0]["calibration"].as_str(),
-            v[0]["scale_cd_m2_per_unit"].as_f64()
-        ),
-        (Some("--scale"), Some(2.0))
-    );
-    let v = json(&[
-        "info",
-        "--json",
-        "--scene-luminance",
-        "100",
-        tree.to_str().unwrap(),
-    ]);
-    assert!(
-        (v[0]["log_average"].as_f64().unwrap() - 100.0).abs() < 0.5,
-        "{}",
-        v[0]["log_average"]
-    );
-    let v = json(&[
-        "info",
-        "--json",
-        data.join("rgbe/cornell_box.hdr").to_str().unwrap(),
-    ]);
+    assert_eq!((v[0]["calibration"].as_str(), v[0]["scale_cd_m2_per_unit"].as_f64()), (Some("--scale"), Some(2.0)));
+    let v = json(&["info", "--json", "--scene-luminance", "100", tree.to_str().unwrap()]);
+    assert!((v[0]["log_average"].as_f64().unwrap() - 100.0).abs() < 0.5, "{}", v[0]["log_average"]);
+    let v = json(&["info", "--json", data.join("rgbe/cornell_box.hdr").to_str().unwrap()]);
     assert_eq!(v[0]["calibration"], "default (Radiance's 179 lm/W)");
     assert_eq!(v[0]["scale_cd_m2_per_unit"], 179.0);
 }
@@ -320,14 +185,7 @@ fn dark_scene_is_desaturated_and_a_bright_one_keeps_its_colour() {
     let dir = tempfile::tempdir().unwrap();
     let sat = |lum: &str| {
         let out = dir.path().join(format!("c{lum}.png"));
-        let o = run(&[
-            "map",
-            carrots.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--scene-luminance",
-            lum,
-        ]);
+        let o = run(&["map", carrots.to_str().unwrap(), "-o", out.to_str().unwrap(), "--scene-luminance", lum]);
         assert!(o.status.success(), "{}", stderr(&o));
         saturation(&rgb8(&out))
     };
@@ -341,11 +199,7 @@ fn dark_scene_is_desaturated_and_a_bright_one_keeps_its_colour() {
 fn output_is_identical_for_any_thread_count_and_adaptation_map_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let ex = example();
-    let (a, b, m) = (
-        dir.path().join("a.png"),
-        dir.path().join("b.png"),
-        dir.path().join("adapt.exr"),
-    );
+    let (a, b, m) = (dir.path().join("a.png"), dir.path().join("b.png"), dir.path().join("adapt.exr"));
     let o = run(&[
         "--threads",
         "1",
@@ -357,27 +211,12 @@ fn output_is_identical_for_any_thread_count_and_adaptation_map_is_written() {
         m.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = run(&[
-        "map",
-        "--threads",
-        "2",
-        ex.to_str().unwrap(),
-        "-o",
-        b.to_str().unwrap(),
-    ]);
+    let o = run(&["map", "--threads", "2", ex.to_str().unwrap(), "-o", b.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     let maps = exr::prelude::read_all_flat_layers_from_file(&m).unwrap();
-    let names: Vec<String> = maps.layer_data[0]
-        .channel_data
-        .list
-        .iter()
-        .map(|c| c.name.to_string())
-        .collect();
+    let names: Vec<String> = maps.layer_data[0].channel_data.list.iter().map(|c| c.name.to_string()).collect();
     assert_eq!(names, ["I_A_cone", "I_A_rod", "mesopic"]);
-    let cone: Vec<f32> = maps.layer_data[0].channel_data.list[0]
-        .sample_data
-        .values_as_f32()
-        .collect();
+    let cone: Vec<f32> = maps.layer_data[0].channel_data.list[0].sample_data.values_as_f32().collect();
     assert!(cone.iter().all(|v| v.is_finite() && *v > 0.0));
 }

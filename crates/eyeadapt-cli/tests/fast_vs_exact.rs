@@ -12,10 +12,7 @@ use eyeadapt_model::StaticOperator;
 fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
     let op = StaticOperator::default();
     let mut worst_p99 = 0u8;
-    println!(
-        "{:<34} {:>9} {:>6} {:>6} {:>8}",
-        "file", "size", "p99", "max", "mean"
-    );
+    println!("{:<34} {:>9} {:>6} {:>6} {:>8}", "file", "size", "p99", "max", "mean");
     for path in common::stills() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let codec_copy = (name.starts_with("office_comp_") && name != "office_comp_piz.exr")
@@ -24,42 +21,21 @@ fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
             continue; // luminance/chroma: not read yet; codec copies of one photograph: one of each is enough
         }
         let image = eyeadapt_io::read(&path, &Default::default()).unwrap();
-        let cal = eyeadapt_model::calibration::resolve(
-            Default::default(),
-            image.info.calibration,
-            &image.frame,
-        )
-        .unwrap();
+        let cal =
+            eyeadapt_model::calibration::resolve(Default::default(), image.info.calibration, &image.frame).unwrap();
         let f = (image.frame.width().max(image.frame.height()) / 200).max(1);
         let mut scene = common::downsample(&image.frame, f);
-        scene
-            .pixels_mut()
-            .iter_mut()
-            .for_each(|p| *p = p.map(|c| c * cal.scale));
+        scene.pixels_mut().iter_mut().for_each(|p| *p = p.map(|c| c * cal.scale));
         let run = |filter: &dyn eyeadapt_model::filter::AdaptationFilter| {
             let m = op.map(&scene, filter).unwrap();
-            common::codes(
-                &m.display
-                    .pixels()
-                    .iter()
-                    .map(|&p| op.display.to_sdr(p))
-                    .collect::<Vec<_>>(),
-            )
+            common::codes(&m.display.pixels().iter().map(|&p| op.display.to_sdr(p)).collect::<Vec<_>>())
         };
         let (fast, exact) = (run(&BilateralGrid::default()), run(&Exact));
-        let mut diff: Vec<u8> = fast
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| a.abs_diff(*b))
-            .collect();
+        let mut diff: Vec<u8> = fast.iter().zip(&exact).map(|(a, b)| a.abs_diff(*b)).collect();
         let mean = diff.iter().map(|&d| f64::from(d)).sum::<f64>() / diff.len() as f64;
         diff.sort_unstable();
         let (p99, max) = (diff[(diff.len() - 1) * 99 / 100], diff[diff.len() - 1]);
-        println!(
-            "{name:<34} {:>4}x{:<4} {p99:>6} {max:>6} {mean:>8.3}",
-            scene.width(),
-            scene.height()
-        );
+        println!("{name:<34} {:>4}x{:<4} {p99:>6} {max:>6} {mean:>8.3}", scene.width(), scene.height());
         worst_p99 = worst_p99.max(p99);
         assert!(p99 <= 1, "{name}: p99 difference {p99} 8-bit steps");
         assert!(max <= 2, "{name}: max difference {max} 8-bit steps");

@@ -12,19 +12,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let key: f32 = key.parse()?;
     let image = eyeadapt_io::read(Path::new(input), &eyeadapt_io::ReadOptions::default())?;
     let avg = eyeadapt_model::calibration::log_average(&image.frame).ok_or("black image")?;
-    let pixels: Vec<[f32; 3]> = image
-        .frame
-        .pixels()
-        .iter()
-        .map(|p| p.map(|c| (c * key / avg).min(1.0)))
-        .collect();
+    let pixels: Vec<[f32; 3]> = image.frame.pixels().iter().map(|p| p.map(|c| (c * key / avg).min(1.0))).collect();
     let (w, h) = (image.frame.width(), image.frame.height());
-    eyeadapt_io::write_sdr(
-        Path::new(output),
-        w,
-        h,
-        &pixels,
-        eyeadapt_io::SdrFormat::Png8,
-    )?;
+    eyeadapt_io::write_sdr(Path::new(output), w, h, &pixels, eyeadapt_io::SdrFormat::Png8)?;
     Ok(())
 }

@@ -32,10 +32,7 @@ pub struct Error {
 impl Error {
     /// An error about `path`.
     pub fn new(path: &Path, kind: ErrorKind) -> Self {
-        Self {
-            path: path.to_owned(),
-            kind,
-        }
+        Self { path: path.to_owned(), kind }
     }
 }
 

@@ -56,9 +56,7 @@ pub struct Exr {
 fn exr_error(e: exr::error::Error) -> ErrorKind {
     match e {
         exr::error::Error::NotSupported(what) => ErrorKind::Unsupported(format!("OpenEXR {what}")),
-        exr::error::Error::Io(io) if io.kind() != std::io::ErrorKind::UnexpectedEof => {
-            ErrorKind::Io(io)
-        }
+        exr::error::Error::Io(io) if io.kind() != std::io::ErrorKind::UnexpectedEof => ErrorKind::Io(io),
         other => invalid(format!("OpenEXR: {other}")),
     }
 }
@@ -80,33 +78,18 @@ fn pick_channels(names: &[String]) -> Option<Vec<String>> {
     if has("Y") {
         return Some(vec!["Y".into()]);
     }
-    names
-        .iter()
-        .find(|c| c.ends_with(".Y"))
-        .map(|c| vec![c.clone()])
+    names.iter().find(|c| c.ends_with(".Y")).map(|c| vec![c.clone()])
 }
 
 /// Decode one part of an OpenEXR file: `part` by name, else the first part with RGB or Y channels.
-pub fn decode(
-    path: &Path,
-    part: Option<&str>,
-    crop: Crop,
-    limits: &Limits,
-) -> std::result::Result<Exr, ErrorKind> {
+pub fn decode(path: &Path, part: Option<&str>, crop: Crop, limits: &Limits) -> std::result::Result<Exr, ErrorKind> {
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(exr_error)?;
-    let names = |h: &exr::meta::header::Header| -> Vec<String> {
-        h.channels.list.iter().map(|c| c.name.to_string()).collect()
-    };
+    let names =
+        |h: &exr::meta::header::Header| -> Vec<String> { h.channels.list.iter().map(|c| c.name.to_string()).collect() };
     let parts: Vec<String> = meta
         .headers
         .iter()
-        .map(|h| {
-            h.own_attributes
-                .layer_name
-                .as_ref()
-                .map(|t| t.to_string())
-                .unwrap_or_default()
-        })
+        .map(|h| h.own_attributes.layer_name.as_ref().map(|t| t.to_string()).unwrap_or_default())
         .collect();
     let index = match part {
         Some(p) => parts
@@ -124,35 +107,18 @@ pub fn decode(
         return Err(ErrorKind::Unsupported("deep data".into()));
     }
     let channels = names(header);
-    let used = pick_channels(&channels).ok_or_else(|| {
-        ErrorKind::Unsupported(format!(
-            "part has no R, G, B or Y channels ({})",
-            channels.join(",")
-        ))
-    })?;
-    if header
-        .channels
-        .list
-        .iter()
-        .any(|c| c.sampling != Vec2(1, 1))
-    {
-        return Err(ErrorKind::Unsupported(
-            "luminance/chroma images (subsampled RY/BY channels)".into(),
-        ));
+    let used = pick_channels(&channels)
+        .ok_or_else(|| ErrorKind::Unsupported(format!("part has no R, G, B or Y channels ({})", channels.join(","))))?;
+    if header.channels.list.iter().any(|c| c.sampling != Vec2(1, 1)) {
+        return Err(ErrorKind::Unsupported("luminance/chroma images (subsampled RY/BY channels)".into()));
     }
     for h in meta.headers.iter() {
-        limits.check(
-            h.layer_size.width(),
-            h.layer_size.height(),
-            h.channels.list.len(),
-        )?;
+        limits.check(h.layer_size.width(), h.layer_size.height(), h.channels.list.len())?;
     }
     let dw = header.shared_attributes.display_window;
     limits.check(dw.size.width(), dw.size.height(), 3)?;
     if meta.headers.iter().any(|h| h.deep) {
-        return Err(ErrorKind::Unsupported(
-            "multi-part files with deep parts".into(),
-        ));
+        return Err(ErrorKind::Unsupported("multi-part files with deep parts".into()));
     }
 
     let image = read()
@@ -163,10 +129,7 @@ pub fn decode(
         .all_attributes()
         .from_file(path)
         .map_err(exr_error)?;
-    let layer = image
-        .layer_data
-        .get(index)
-        .ok_or_else(|| invalid("part missing after decoding"))?;
+    let layer = image.layer_data.get(index).ok_or_else(|| invalid("part missing after decoding"))?;
     let (lw, lh) = (layer.size.width(), layer.size.height());
     let origin = layer.attributes.layer_position;
     let samples: Vec<Vec<f32>> = used
@@ -182,9 +145,7 @@ pub fn decode(
         })
         .collect::<std::result::Result<_, _>>()?;
     if samples.iter().any(|s| s.len() != lw * lh) {
-        return Err(invalid(
-            "channel sample count does not match the data window",
-        ));
+        return Err(invalid("channel sample count does not match the data window"));
     }
     let sample = |i: usize| -> [f32; 3] {
         if samples.len() == 3 {
@@ -193,12 +154,7 @@ pub fn decode(
             [samples[0][i]; 3]
         }
     };
-    let display_window = (
-        dw.position.x(),
-        dw.position.y(),
-        dw.size.width(),
-        dw.size.height(),
-    );
+    let display_window = (dw.position.x(), dw.position.y(), dw.size.width(), dw.size.height());
     let data_window = (origin.x(), origin.y(), lw, lh);
     let (width, height, pixels) = match crop {
         Crop::Data => (lw, lh, (0..lw * lh).map(sample).collect()),
@@ -259,27 +215,12 @@ pub fn encode<W: Write + Seek>(
     let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
         .into_iter()
         .map(|(name, v)| {
-            let data = if half {
-                FlatSamples::F16(v.into_iter().map(f16::from_f32).collect())
-            } else {
-                FlatSamples::F32(v)
-            };
+            let data =
+                if half { FlatSamples::F16(v.into_iter().map(f16::from_f32).collect()) } else { FlatSamples::F32(v) };
             AnyChannel::new(name, data)
         })
         .collect();
-    let attributes = LayerAttributes {
-        white_luminance,
-        ..LayerAttributes::default()
-    };
-    let layer = Layer::new(
-        (width, height),
-        attributes,
-        Encoding::SMALL_LOSSLESS,
-        AnyChannels::sort(list),
-    );
-    Image::from_layer(layer)
-        .write()
-        .non_parallel()
-        .to_buffered(out)
-        .map_err(exr_error)
+    let attributes = LayerAttributes { white_luminance, ..LayerAttributes::default() };
+    let layer = Layer::new((width, height), attributes, Encoding::SMALL_LOSSLESS, AnyChannels::sort(list));
+    Image::from_layer(layer).write().non_parallel().to_buffered(out).map_err(exr_error)
 }

@@ -110,10 +110,7 @@ fn sniff(head: &[u8]) -> Option<Kind> {
         Some(Kind::Rgbe)
     } else if head.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
         Some(Kind::Exr)
-    } else if [b"PF", b"Pf", b"PH", b"Ph"]
-        .iter()
-        .any(|m| head.starts_with(*m))
-    {
+    } else if [b"PF", b"Pf", b"PH", b"Ph"].iter().any(|m| head.starts_with(*m)) {
         Some(Kind::Pfm)
     } else {
         None
@@ -132,17 +129,11 @@ pub fn read(path: &Path, options: &ReadOptions) -> Result<HdrImage> {
             return Err(err(error::invalid("empty or tiny file")));
         }
     }
-    let kind = sniff(&head).ok_or_else(|| {
-        err(error::invalid(
-            "not a Radiance RGBE, OpenEXR or PFM file (unknown magic)",
-        ))
-    })?;
+    let kind =
+        sniff(&head).ok_or_else(|| err(error::invalid("not a Radiance RGBE, OpenEXR or PFM file (unknown magic)")))?;
     // A decoder bug must become an error about this file, not a crash of a whole batch.
-    let decoded = std::panic::catch_unwind(|| decode(path, kind, options)).unwrap_or_else(|_| {
-        Err(error::invalid(
-            "the decoder failed on this file (internal error)",
-        ))
-    });
+    let decoded = std::panic::catch_unwind(|| decode(path, kind, options))
+        .unwrap_or_else(|_| Err(error::invalid("the decoder failed on this file (internal error)")));
     decoded.map_err(err)
 }
 
@@ -156,11 +147,7 @@ struct Raw {
     info: ImageInfo,
 }
 
-fn decode(
-    path: &Path,
-    kind: Kind,
-    options: &ReadOptions,
-) -> std::result::Result<HdrImage, ErrorKind> {
+fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result<HdrImage, ErrorKind> {
     let mut info = ImageInfo {
         format: String::new(),
         channels: vec!["R".into(), "G".into(), "B".into()],
@@ -180,11 +167,7 @@ fn decode(
             if r.xyz {
                 info.channels = vec!["X".into(), "Y".into(), "Z".into()];
             }
-            let note = if r.primaries_ignored {
-                "invalid PRIMARIES header ignored"
-            } else {
-                ""
-            };
+            let note = if r.primaries_ignored { "invalid PRIMARIES header ignored" } else { "" };
             Raw {
                 width: r.width,
                 height: r.height,
@@ -197,11 +180,7 @@ fn decode(
         }
         Kind::Pfm => {
             let p = pfm::decode(&std::fs::read(path)?, &options.limits)?;
-            let order = if p.little_endian {
-                "little-endian"
-            } else {
-                "big-endian"
-            };
+            let order = if p.little_endian { "little-endian" } else { "big-endian" };
             let kind = match (p.grey, p.half) {
                 (false, false) => "RGB PF",
                 (true, false) => "grey Pf",
@@ -224,11 +203,7 @@ fn decode(
         }
         Kind::Exr => {
             let e = exr::decode(path, options.part.as_deref(), options.crop, &options.limits)?;
-            info.format = format!(
-                "OpenEXR ({}{})",
-                e.compression,
-                if e.tiled { ", tiled" } else { "" }
-            );
+            info.format = format!("OpenEXR ({}{})", e.compression, if e.tiled { ", tiled" } else { "" });
             info.calibration.exr_white_luminance = e.white_luminance;
             info.channels = e.channels.clone();
             if e.used.len() == 1 {
@@ -254,12 +229,7 @@ fn decode(
 /// Sanitize, then convert to the working space.
 fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
     let mut s = Sanitized::default();
-    let max_finite = raw
-        .pixels
-        .iter()
-        .flatten()
-        .filter(|v| v.is_finite())
-        .fold(0.0f32, |a, &b| a.max(b));
+    let max_finite = raw.pixels.iter().flatten().filter(|v| v.is_finite()).fold(0.0f32, |a, &b| a.max(b));
     for v in raw.pixels.iter_mut().flatten() {
         if v.is_nan() {
             s.nan += 1;
@@ -273,9 +243,7 @@ fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
         }
     }
     let (matrix, source) = if raw.xyz {
-        let m = Chromaticities::REC709
-            .rgb_to_xyz()
-            .and_then(|m| colour::invert(&m));
+        let m = Chromaticities::REC709.rgb_to_xyz().and_then(|m| colour::invert(&m));
         (m, "CIE XYZ (RGBE xyze)".to_string())
     } else {
         match raw.primaries {
@@ -292,12 +260,8 @@ fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
     raw.info.primaries = raw.primaries.unwrap_or(Chromaticities::REC709);
     raw.info.primaries_source = source;
     raw.info.sanitized = s;
-    let frame =
-        Frame::new(raw.width, raw.height, raw.pixels).map_err(|e| error::invalid(e.to_string()))?;
-    Ok(HdrImage {
-        frame,
-        info: raw.info,
-    })
+    let frame = Frame::new(raw.width, raw.height, raw.pixels).map_err(|e| error::invalid(e.to_string()))?;
+    Ok(HdrImage { frame, info: raw.info })
 }
 
 /// An output file type, chosen by the file's extension.
@@ -325,13 +289,7 @@ impl OutputFormat {
 }
 
 /// Write an SDR image (`pixels`: linear display-relative RGB in [0, 1]) atomically.
-pub fn write_sdr(
-    path: &Path,
-    width: usize,
-    height: usize,
-    pixels: &[[f32; 3]],
-    format: SdrFormat,
-) -> Result<()> {
+pub fn write_sdr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]], format: SdrFormat) -> Result<()> {
     atomic::write_atomically(path, |w| sdr::encode(w, width, height, pixels, format))
 }
 
@@ -340,27 +298,12 @@ pub fn write_sdr(
 pub fn write_exr(path: &Path, frame: &Frame, white_luminance: Option<f32>) -> Result<()> {
     let channel = |k: usize| frame.pixels().iter().map(|p| p[k]).collect::<Vec<f32>>();
     let channels = vec![("R", channel(0)), ("G", channel(1)), ("B", channel(2))];
-    atomic::write_atomically(path, |w| {
-        exr::encode(
-            w,
-            frame.width(),
-            frame.height(),
-            channels,
-            true,
-            white_luminance,
-        )
-    })
+    atomic::write_atomically(path, |w| exr::encode(w, frame.width(), frame.height(), channels, true, white_luminance))
 }
 
 /// Write named planes (e.g. the adaptation maps, cd/m²) as an f32 EXR, atomically.
 pub fn write_planes(path: &Path, planes: &[(&str, &Plane)]) -> Result<()> {
-    let (w, h) = planes
-        .first()
-        .map(|(_, p)| (p.width(), p.height()))
-        .unwrap_or((0, 0));
-    let channels = planes
-        .iter()
-        .map(|(n, p)| (*n, p.values().to_vec()))
-        .collect();
+    let (w, h) = planes.first().map(|(_, p)| (p.width(), p.height())).unwrap_or((0, 0));
+    let channels = planes.iter().map(|(n, p)| (*n, p.values().to_vec())).collect();
     atomic::write_atomically(path, |out| exr::encode(out, w, h, channels, false, None))
 }

@@ -14,18 +14,14 @@ pub struct Limits {
 
 impl Default for Limits {
     fn default() -> Self {
-        Self {
-            max_samples: DEFAULT_MAX_SAMPLES,
-        }
+        Self { max_samples: DEFAULT_MAX_SAMPLES }
     }
 }
 
 impl Limits {
     /// Fail if a `width` × `height` image of `channels` is over the limit.
     pub fn check(&self, width: usize, height: usize, channels: usize) -> Result<(), ErrorKind> {
-        let samples = (width as u64)
-            .saturating_mul(height as u64)
-            .saturating_mul(channels as u64);
+        let samples = (width as u64).saturating_mul(height as u64).saturating_mul(channels as u64);
         if samples > self.max_samples {
             return Err(ErrorKind::TooLarge(format!(
                 "{width}x{height}x{channels} = {samples} samples, over the limit of {}",

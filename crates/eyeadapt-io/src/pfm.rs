@@ -68,28 +68,16 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
     let need = width * height * channels * bytes_per_sample;
     let data = bytes.get(pos..).unwrap_or(&[]);
     if data.len() < need {
-        return Err(invalid(format!(
-            "truncated PFM data: {} of {need} bytes",
-            data.len()
-        )));
+        return Err(invalid(format!("truncated PFM data: {} of {need} bytes", data.len())));
     }
     let little_endian = scale < 0.0;
     let sample = |i: usize| {
         if half {
             let b = [data[2 * i], data[2 * i + 1]];
-            let bits = if little_endian {
-                u16::from_le_bytes(b)
-            } else {
-                u16::from_be_bytes(b)
-            };
+            let bits = if little_endian { u16::from_le_bytes(b) } else { u16::from_be_bytes(b) };
             return half::f16::from_bits(bits).to_f32();
         }
-        let b = [
-            data[4 * i],
-            data[4 * i + 1],
-            data[4 * i + 2],
-            data[4 * i + 3],
-        ];
+        let b = [data[4 * i], data[4 * i + 1], data[4 * i + 2], data[4 * i + 3]];
         if little_endian {
             f32::from_le_bytes(b)
         } else {
@@ -100,21 +88,10 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
     for y in (0..height).rev() {
         for x in 0..width {
             let i = (y * width + x) * channels;
-            pixels.push(if grey {
-                [sample(i); 3]
-            } else {
-                [sample(i), sample(i + 1), sample(i + 2)]
-            });
+            pixels.push(if grey { [sample(i); 3] } else { [sample(i), sample(i + 1), sample(i + 2)] });
         }
     }
-    Ok(Pfm {
-        width,
-        height,
-        pixels,
-        grey,
-        little_endian,
-        half,
-    })
+    Ok(Pfm { width, height, pixels, grey, little_endian, half })
 }
 
 #[cfg(test)]
@@ -128,11 +105,7 @@ mod tests {
             le.extend_from_slice(&v.to_le_bytes());
         }
         let p = decode(&le, &Limits::default()).unwrap();
-        assert_eq!(
-            p.pixels,
-            vec![[4.0, 5.0, 6.0], [1.0, 2.0, 3.0]],
-            "bottom row is stored first"
-        );
+        assert_eq!(p.pixels, vec![[4.0, 5.0, 6.0], [1.0, 2.0, 3.0]], "bottom row is stored first");
         let mut be = b"Pf 2 1 1.0\n".to_vec();
         for v in [0.5f32, 0.25] {
             be.extend_from_slice(&v.to_be_bytes());

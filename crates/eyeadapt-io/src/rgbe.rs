@@ -34,10 +34,7 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Rgbe, ErrorKind> {
     let mut pos = 0;
     let mut line = || -> Result<&[u8], ErrorKind> {
         let rest = &bytes[pos.min(bytes.len())..];
-        let end = rest
-            .iter()
-            .position(|&b| b == b'\n')
-            .ok_or_else(|| invalid("truncated RGBE header"))?;
+        let end = rest.iter().position(|&b| b == b'\n').ok_or_else(|| invalid("truncated RGBE header"))?;
         pos += end + 1;
         Ok(&rest[..end])
     };
@@ -45,8 +42,7 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Rgbe, ErrorKind> {
     if !magic.starts_with(b"#?") {
         return Err(invalid("not a Radiance file (no #? magic)"));
     }
-    let (mut xyz, mut exposure, mut primaries, mut primaries_ignored) =
-        (false, None::<f64>, None, false);
+    let (mut xyz, mut exposure, mut primaries, mut primaries_ignored) = (false, None::<f64>, None, false);
     loop {
         let l = line()?;
         let l = String::from_utf8_lossy(l);
@@ -61,16 +57,10 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Rgbe, ErrorKind> {
                 other => return Err(ErrorKind::Unsupported(format!("RGBE FORMAT={other}"))),
             }
         } else if let Some(v) = l.strip_prefix("EXPOSURE=") {
-            let e: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| invalid(format!("bad EXPOSURE line '{l}'")))?;
+            let e: f64 = v.trim().parse().map_err(|_| invalid(format!("bad EXPOSURE line '{l}'")))?;
             exposure = Some(exposure.unwrap_or(1.0) * e);
         } else if let Some(v) = l.strip_prefix("PRIMARIES=") {
-            let p: Vec<f64> = v
-                .split_whitespace()
-                .filter_map(|t| t.parse().ok())
-                .collect();
+            let p: Vec<f64> = v.split_whitespace().filter_map(|t| t.parse().ok()).collect();
             let c = (p.len() == 8).then(|| Chromaticities {
                 red: [p[0], p[1]],
                 green: [p[2], p[3]],
@@ -84,17 +74,11 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Rgbe, ErrorKind> {
         }
     }
     let res = String::from_utf8_lossy(line()?).trim().to_string();
-    let orient =
-        Orientation::parse(&res).ok_or_else(|| invalid(format!("bad resolution line '{res}'")))?;
+    let orient = Orientation::parse(&res).ok_or_else(|| invalid(format!("bad resolution line '{res}'")))?;
     limits.check(orient.width, orient.height, 3)?;
     let mut out = Vec::new();
     out.try_reserve_exact(orient.width * orient.height)
-        .map_err(|_| {
-            ErrorKind::TooLarge(format!(
-                "cannot allocate {}x{}",
-                orient.width, orient.height
-            ))
-        })?;
+        .map_err(|_| ErrorKind::TooLarge(format!("cannot allocate {}x{}", orient.width, orient.height)))?;
     out.resize(orient.width * orient.height, [0.0f32; 3]);
     let mut scan = vec![[0u8; 4]; orient.scan_len];
     let mut encoding = "";
@@ -162,11 +146,7 @@ impl Orientation {
             return None;
         }
         let rows = major.1 == 'Y';
-        let (width, height) = if rows {
-            (n_minor, n_major)
-        } else {
-            (n_major, n_minor)
-        };
+        let (width, height) = if rows { (n_minor, n_major) } else { (n_major, n_minor) };
         // Image y grows downwards: "-Y" walks down from the top; "+X" walks right.
         let flip = |(sign, ax): (char, char)| (ax == 'Y') == (sign == '+');
         Some(Self {
@@ -181,16 +161,8 @@ impl Orientation {
     }
 
     fn index(&self, scan: usize, p: usize) -> usize {
-        let s = if self.major_flip {
-            self.scans - 1 - scan
-        } else {
-            scan
-        };
-        let q = if self.minor_flip {
-            self.scan_len - 1 - p
-        } else {
-            p
-        };
+        let s = if self.major_flip { self.scans - 1 - scan } else { scan };
+        let q = if self.minor_flip { self.scan_len - 1 - p } else { p };
         let (x, y) = if self.rows { (q, s) } else { (s, q) };
         y * self.width + x
     }
@@ -212,9 +184,7 @@ fn read_scanline(data: &mut &[u8], scan: &mut [[u8; 4]]) -> Result<&'static str,
     if (8..0x8000).contains(&len) && head[0] == 2 && head[1] == 2 && head[2] & 0x80 == 0 {
         let stated = (usize::from(head[2]) << 8) | usize::from(head[3]);
         if stated != len {
-            return Err(invalid(format!(
-                "RLE scanline length {stated}, expected {len}"
-            )));
+            return Err(invalid(format!("RLE scanline length {stated}, expected {len}")));
         }
         for c in 0..4 {
             let mut x = 0;
@@ -277,9 +247,7 @@ mod tests {
     use super::*;
 
     fn file(res: &str, body: &[u8]) -> Vec<u8> {
-        let mut v =
-            format!("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\nEXPOSURE=2\nEXPOSURE=1.5\n\n{res}\n")
-                .into_bytes();
+        let mut v = format!("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\nEXPOSURE=2\nEXPOSURE=1.5\n\n{res}\n").into_bytes();
         v.extend_from_slice(body);
         v
     }
@@ -298,10 +266,7 @@ mod tests {
         assert_eq!(flipped.pixels[0], [0.0; 3]);
         let up = decode(&file("+Y 2 +X 1", &body), &Limits::default()).unwrap();
         assert_eq!((up.width, up.height), (1, 2));
-        assert_eq!(
-            up.pixels[0], [0.0; 3],
-            "the first scanline is the bottom row"
-        );
+        assert_eq!(up.pixels[0], [0.0; 3], "the first scanline is the bottom row");
         let t = decode(&file("+X 2 -Y 1", &body), &Limits::default()).unwrap();
         assert_eq!((t.width, t.height), (2, 1));
         assert!(t.pixels[0][0] > 1.0);
@@ -319,10 +284,7 @@ mod tests {
         let expect = (10.5f32) * 2f32.powi(130 - 136);
         assert!(img.pixels.iter().all(|p| (p[0] - expect).abs() < 1e-9));
         let cut = file("-Y 1 +X 8", &body[..body.len() - 1]);
-        assert!(matches!(
-            decode(&cut, &Limits::default()),
-            Err(ErrorKind::Invalid(_))
-        ));
+        assert!(matches!(decode(&cut, &Limits::default()), Err(ErrorKind::Invalid(_))));
         assert!(decode(&file("-Y 0 +X 8", &body), &Limits::default()).is_err());
         assert!(decode(&file("-Y 1 +Y 8", &body), &Limits::default()).is_err());
     }

@@ -30,19 +30,11 @@ pub enum SdrFormat {
 }
 
 fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
-    pixels
-        .iter()
-        .flatten()
-        .map(|&v| (srgb_encode(v) * 255.0).round() as u8)
-        .collect()
+    pixels.iter().flatten().map(|&v| (srgb_encode(v) * 255.0).round() as u8).collect()
 }
 
 fn quantize16(pixels: &[[f32; 3]]) -> Vec<u16> {
-    pixels
-        .iter()
-        .flatten()
-        .map(|&v| (srgb_encode(v) * 65535.0).round() as u16)
-        .collect()
+    pixels.iter().flatten().map(|&v| (srgb_encode(v) * 65535.0).round() as u16).collect()
 }
 
 fn image_error(e: image::ImageError) -> ErrorKind {
@@ -69,31 +61,17 @@ pub fn encode<W: Write + Seek>(
                 quantize8(pixels)
             } else {
                 enc.set_depth(png::BitDepth::Sixteen);
-                quantize16(pixels)
-                    .into_iter()
-                    .flat_map(u16::to_be_bytes)
-                    .collect()
+                quantize16(pixels).into_iter().flat_map(u16::to_be_bytes).collect()
             };
-            let mut writer = enc
-                .write_header()
-                .map_err(|e| ErrorKind::Io(std::io::Error::other(e)))?;
-            writer
-                .write_image_data(&bytes)
-                .map_err(|e| ErrorKind::Io(std::io::Error::other(e)))?;
-            writer
-                .finish()
-                .map_err(|e| ErrorKind::Io(std::io::Error::other(e)))
+            let mut writer = enc.write_header().map_err(|e| ErrorKind::Io(std::io::Error::other(e)))?;
+            writer.write_image_data(&bytes).map_err(|e| ErrorKind::Io(std::io::Error::other(e)))?;
+            writer.finish().map_err(|e| ErrorKind::Io(std::io::Error::other(e)))
         }
-        SdrFormat::Jpeg(q) => {
-            image::codecs::jpeg::JpegEncoder::new_with_quality(out, q.clamp(1, 100))
-                .write_image(&quantize8(pixels), w, h, image::ExtendedColorType::Rgb8)
-                .map_err(image_error)
-        }
+        SdrFormat::Jpeg(q) => image::codecs::jpeg::JpegEncoder::new_with_quality(out, q.clamp(1, 100))
+            .write_image(&quantize8(pixels), w, h, image::ExtendedColorType::Rgb8)
+            .map_err(image_error),
         SdrFormat::Tiff16 => {
-            let bytes: Vec<u8> = quantize16(pixels)
-                .into_iter()
-                .flat_map(u16::to_ne_bytes)
-                .collect();
+            let bytes: Vec<u8> = quantize16(pixels).into_iter().flat_map(u16::to_ne_bytes).collect();
             image::codecs::tiff::TiffEncoder::new(out)
                 .write_image(&bytes, w, h, image::ExtendedColorType::Rgb16)
                 .map_err(image_error)

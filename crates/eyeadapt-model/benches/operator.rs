@@ -12,15 +12,9 @@ fn scene(w: usize, h: usize) -> Frame {
     let pixels = (0..w * h)
         .map(|i| {
             let (x, y) = ((i % w) as f32 / w as f32, (i / w) as f32 / h as f32);
-            seed = seed
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
             let noise = (seed >> 40) as f32 / (1u64 << 24) as f32;
-            let base = if (0.6..0.9).contains(&x) && (0.1..0.5).contains(&y) {
-                5000.0
-            } else {
-                0.05 * 1e3f32.powf(y)
-            };
+            let base = if (0.6..0.9).contains(&x) && (0.1..0.5).contains(&y) { 5000.0 } else { 0.05 * 1e3f32.powf(y) };
             let l = base * (0.6 + 0.8 * noise);
             [l * 1.1, l, l * 0.8]
         })
@@ -33,24 +27,8 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("static_operator");
     g.sample_size(10);
     let cases: [(&str, usize, usize, &dyn AdaptationFilter); 3] = [
-        (
-            "fast",
-            1024,
-            1024,
-            &BilateralGrid {
-                spatial_samples_per_sigma: 2.0,
-                range_samples_per_sigma: 4.0,
-            },
-        ),
-        (
-            "fast",
-            4096,
-            4096,
-            &BilateralGrid {
-                spatial_samples_per_sigma: 2.0,
-                range_samples_per_sigma: 4.0,
-            },
-        ),
+        ("fast", 1024, 1024, &BilateralGrid { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 4.0 }),
+        ("fast", 4096, 4096, &BilateralGrid { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 4.0 }),
         ("exact", 256, 256, &Exact),
     ];
     for (name, w, h, filter) in cases {

@@ -81,35 +81,20 @@ pub fn log_average(frame: &Frame) -> Option<f32> {
 
 /// Resolve the scale in MODEL.md §1's order. `frame` (working-space RGB, file units) is needed for
 /// [`UserCalibration::SceneLuminance`] only.
-pub fn resolve(
-    user: UserCalibration,
-    file: FileCalibration,
-    frame: &Frame,
-) -> Result<Calibration, ModelError> {
+pub fn resolve(user: UserCalibration, file: FileCalibration, frame: &Frame) -> Result<Calibration, ModelError> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
     match user {
         UserCalibration::Scale(s) if positive(s.into()) => {
-            return Ok(Calibration {
-                scale: s,
-                source: CalibrationSource::UserScale,
-            })
+            return Ok(Calibration { scale: s, source: CalibrationSource::UserScale })
         }
         UserCalibration::Scale(s) => return Err(ModelError::invalid("scale", s, "must be > 0")),
         UserCalibration::SceneLuminance(l) if positive(l.into()) => {
-            let avg = log_average(frame).ok_or_else(|| {
-                ModelError::InvalidFrame("no pixel has a positive luminance to average".into())
-            })?;
-            return Ok(Calibration {
-                scale: l / avg,
-                source: CalibrationSource::UserSceneLuminance,
-            });
+            let avg = log_average(frame)
+                .ok_or_else(|| ModelError::InvalidFrame("no pixel has a positive luminance to average".into()))?;
+            return Ok(Calibration { scale: l / avg, source: CalibrationSource::UserSceneLuminance });
         }
         UserCalibration::SceneLuminance(l) => {
-            return Err(ModelError::invalid(
-                "scene luminance",
-                l,
-                "must be > 0 cd/m²",
-            ))
+            return Err(ModelError::invalid("scene luminance", l, "must be > 0 cd/m²"))
         }
         UserCalibration::None => {}
     }
@@ -120,15 +105,9 @@ pub fn resolve(
         });
     }
     if let Some(w) = file.exr_white_luminance.filter(|w| positive(f64::from(*w))) {
-        return Ok(Calibration {
-            scale: w,
-            source: CalibrationSource::ExrWhiteLuminance,
-        });
+        return Ok(Calibration { scale: w, source: CalibrationSource::ExrWhiteLuminance });
     }
-    Ok(Calibration {
-        scale: RADIANCE_EFFICACY,
-        source: CalibrationSource::Default,
-    })
+    Ok(Calibration { scale: RADIANCE_EFFICACY, source: CalibrationSource::Default })
 }
 
 #[cfg(test)]
@@ -142,23 +121,14 @@ mod tests {
     #[test]
     fn precedence_user_then_file_then_default() {
         let f = grey(&[1.0, 4.0]);
-        let both = FileCalibration {
-            rgbe_exposure: Some(2.0),
-            exr_white_luminance: Some(80.0),
-        };
+        let both = FileCalibration { rgbe_exposure: Some(2.0), exr_white_luminance: Some(80.0) };
         let r = resolve(UserCalibration::Scale(3.0), both, &f).unwrap();
         assert_eq!((r.scale, r.source), (3.0, CalibrationSource::UserScale));
         let r = resolve(UserCalibration::None, both, &f).unwrap();
         assert_eq!((r.scale, r.source), (89.5, CalibrationSource::RgbeExposure));
-        let exr = FileCalibration {
-            rgbe_exposure: None,
-            exr_white_luminance: Some(80.0),
-        };
+        let exr = FileCalibration { rgbe_exposure: None, exr_white_luminance: Some(80.0) };
         let r = resolve(UserCalibration::None, exr, &f).unwrap();
-        assert_eq!(
-            (r.scale, r.source),
-            (80.0, CalibrationSource::ExrWhiteLuminance)
-        );
+        assert_eq!((r.scale, r.source), (80.0, CalibrationSource::ExrWhiteLuminance));
         let r = resolve(UserCalibration::None, FileCalibration::default(), &f).unwrap();
         assert_eq!((r.scale, r.source), (179.0, CalibrationSource::Default));
     }
@@ -168,19 +138,9 @@ mod tests {
         // Log-average of 1 and 4 is 2 (ignoring the black pixel); 50 cd/m² wanted -> 25 per unit.
         let f = grey(&[1.0, 4.0, 0.0]);
         assert!((log_average(&f).unwrap() - 2.0).abs() < 1e-5);
-        let r = resolve(
-            UserCalibration::SceneLuminance(50.0),
-            FileCalibration::default(),
-            &f,
-        )
-        .unwrap();
+        let r = resolve(UserCalibration::SceneLuminance(50.0), FileCalibration::default(), &f).unwrap();
         assert!((r.scale - 25.0).abs() < 1e-3 && r.source == CalibrationSource::UserSceneLuminance);
-        assert!(resolve(
-            UserCalibration::SceneLuminance(50.0),
-            FileCalibration::default(),
-            &grey(&[0.0])
-        )
-        .is_err());
+        assert!(resolve(UserCalibration::SceneLuminance(50.0), FileCalibration::default(), &grey(&[0.0])).is_err());
         assert!(resolve(UserCalibration::Scale(-1.0), FileCalibration::default(), &f).is_err());
     }
 }

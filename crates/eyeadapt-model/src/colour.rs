@@ -22,20 +22,12 @@ pub struct Chromaticities {
 
 impl Chromaticities {
     /// ITU-R BT.709 / sRGB primaries with a D65 white: the default when a file names none (MODEL.md §1).
-    pub const REC709: Self = Self {
-        red: [0.64, 0.33],
-        green: [0.30, 0.60],
-        blue: [0.15, 0.06],
-        white: [0.3127, 0.3290],
-    };
+    pub const REC709: Self =
+        Self { red: [0.64, 0.33], green: [0.30, 0.60], blue: [0.15, 0.06], white: [0.3127, 0.3290] };
 
     /// Radiance's standard primaries (`ray/src/common/color.h`): Rec. 709-like with an equal-energy white.
-    pub const RADIANCE: Self = Self {
-        red: [0.640, 0.330],
-        green: [0.290, 0.600],
-        blue: [0.150, 0.060],
-        white: [1.0 / 3.0, 1.0 / 3.0],
-    };
+    pub const RADIANCE: Self =
+        Self { red: [0.640, 0.330], green: [0.290, 0.600], blue: [0.150, 0.060], white: [1.0 / 3.0, 1.0 / 3.0] };
 
     /// Whether these chromaticities define a usable colour space: finite, no primary with y = 0 (ACES AP0's blue
     /// has y < 0, which is allowed), a white with y > 0, and primaries that are not collinear.
@@ -61,9 +53,7 @@ impl Chromaticities {
         let p = primaries_matrix(self);
         let w = xy_to_xyz(self.white);
         let s = mul_vec(&invert(&p)?, w);
-        Some(std::array::from_fn(|r| {
-            std::array::from_fn(|c| p[r][c] * s[c])
-        }))
+        Some(std::array::from_fn(|r| std::array::from_fn(|c| p[r][c] * s[c])))
     }
 
     /// The matrix from linear RGB in these primaries to the working space (linear Rec. 709, D65), with a
@@ -92,11 +82,8 @@ pub const SCOTOPIC_FROM_XYZ: [f64; 3] = [-0.702, 1.039, 0.433];
 ///
 /// The printed `0.256R + 0.67G + 0.065B` is Radiance's `0.265, 0.670, 0.065` (Radiance primaries) with two
 /// digits swapped; Y is computed from the primaries instead (MODEL.md §2).
-pub const PHOTOPIC_FROM_WORKING: [f32; 3] = [
-    XYZ_FROM_WORKING[1][0] as f32,
-    XYZ_FROM_WORKING[1][1] as f32,
-    XYZ_FROM_WORKING[1][2] as f32,
-];
+pub const PHOTOPIC_FROM_WORKING: [f32; 3] =
+    [XYZ_FROM_WORKING[1][0] as f32, XYZ_FROM_WORKING[1][1] as f32, XYZ_FROM_WORKING[1][2] as f32];
 
 /// Scotopic luminance coefficients on working-space RGB: Eq. (7) composed with [`XYZ_FROM_WORKING`].
 pub const SCOTOPIC_FROM_WORKING: [f32; 3] = {
@@ -144,18 +131,10 @@ fn primaries_matrix(c: &Chromaticities) -> Mat3 {
 
 /// Bradford chromatic adaptation from white `from` to white `to` (CIE xy), in XYZ.
 fn bradford(from: [f64; 2], to: [f64; 2]) -> Mat3 {
-    const M: Mat3 = [
-        [0.8951, 0.2664, -0.1614],
-        [-0.7502, 1.7135, 0.0367],
-        [0.0389, -0.0685, 1.0296],
-    ];
+    const M: Mat3 = [[0.8951, 0.2664, -0.1614], [-0.7502, 1.7135, 0.0367], [0.0389, -0.0685, 1.0296]];
     let m_inv = invert(&M).expect("the Bradford matrix is invertible");
     let (s, d) = (mul_vec(&M, xy_to_xyz(from)), mul_vec(&M, xy_to_xyz(to)));
-    let scale: Mat3 = [
-        [d[0] / s[0], 0.0, 0.0],
-        [0.0, d[1] / s[1], 0.0],
-        [0.0, 0.0, d[2] / s[2]],
-    ];
+    let scale: Mat3 = [[d[0] / s[0], 0.0, 0.0], [0.0, d[1] / s[1], 0.0], [0.0, 0.0, d[2] / s[2]]];
     mul(&m_inv, &mul(&scale, &M))
 }
 
@@ -177,9 +156,7 @@ pub fn invert(m: &Mat3) -> Option<Mat3> {
     if !det.is_finite() || det.abs() < 1e-12 {
         return None;
     }
-    Some(std::array::from_fn(|r| {
-        std::array::from_fn(|k| c(k, r) / det)
-    }))
+    Some(std::array::from_fn(|r| std::array::from_fn(|k| c(k, r) / det)))
 }
 
 #[cfg(test)]
@@ -192,11 +169,7 @@ mod tests {
         let m = Chromaticities::REC709.rgb_to_xyz().unwrap();
         for r in 0..3 {
             for c in 0..3 {
-                assert!(
-                    (m[r][c] - XYZ_FROM_WORKING[r][c]).abs() < 2e-4,
-                    "{r},{c}: {}",
-                    m[r][c]
-                );
+                assert!((m[r][c] - XYZ_FROM_WORKING[r][c]).abs() < 2e-4, "{r},{c}: {}", m[r][c]);
             }
         }
     }
@@ -205,12 +178,7 @@ mod tests {
     fn radiance_primaries_give_the_radiance_luminance_of_eq6() {
         // Eq. (6) as Radiance defines it: 0.265 R + 0.670 G + 0.065 B (the paper swaps two digits).
         let y = Chromaticities::RADIANCE.rgb_to_xyz().unwrap()[1];
-        assert!(
-            (y[0] - 0.265).abs() < 1e-3
-                && (y[1] - 0.670).abs() < 1e-3
-                && (y[2] - 0.065).abs() < 1e-3,
-            "{y:?}"
-        );
+        assert!((y[0] - 0.265).abs() < 1e-3 && (y[1] - 0.670).abs() < 1e-3 && (y[2] - 0.065).abs() < 1e-3, "{y:?}");
     }
 
     #[test]
@@ -242,12 +210,7 @@ mod tests {
 
     #[test]
     fn degenerate_chromaticities_are_rejected() {
-        let zero = Chromaticities {
-            red: [0.0; 2],
-            green: [0.0; 2],
-            blue: [0.0; 2],
-            white: [0.0; 2],
-        };
+        let zero = Chromaticities { red: [0.0; 2], green: [0.0; 2], blue: [0.0; 2], white: [0.0; 2] };
         assert!(!zero.is_valid());
         assert!(zero.to_working_space().is_none());
     }

@@ -52,18 +52,10 @@ impl Display {
     pub fn validate(&self) -> Result<(), ModelError> {
         let positive = |v: f32| v.is_finite() && v > 0.0;
         if !positive(self.adaptation) {
-            return Err(ModelError::invalid(
-                "display adaptation",
-                self.adaptation,
-                "must be > 0 cd/m²",
-            ));
+            return Err(ModelError::invalid("display adaptation", self.adaptation, "must be > 0 cd/m²"));
         }
         if !positive(self.peak) {
-            return Err(ModelError::invalid(
-                "display peak",
-                self.peak,
-                "must be > 0 cd/m²",
-            ));
+            return Err(ModelError::invalid("display peak", self.peak, "must be > 0 cd/m²"));
         }
         if !(self.knee > 0.0 && self.knee < 1.0) {
             return Err(ModelError::invalid("knee", self.knee, "must lie in (0, 1)"));
@@ -160,10 +152,7 @@ mod tests {
         let out = d.to_sdr([200.0, 100.0, 50.0]);
         assert!(out[0] < 1.0 && out[0] > d.knee);
         assert!((out[1] / out[0] - 0.5).abs() < 1e-5 && (out[2] / out[0] - 0.25).abs() < 1e-5);
-        let clip = Display {
-            highlights: Highlights::Clip,
-            ..d
-        };
+        let clip = Display { highlights: Highlights::Clip, ..d };
         assert_eq!(clip.to_sdr([200.0, 50.0, -1.0]), [1.0, 0.5, 0.0]);
     }
 

@@ -17,11 +17,7 @@ impl Frame {
     /// A frame from its pixels; fails if `pixels.len() != width * height` or the frame is empty.
     pub fn new(width: usize, height: usize, pixels: Vec<[f32; 3]>) -> Result<Self, ModelError> {
         check_size(width, height, pixels.len())?;
-        Ok(Self {
-            width,
-            height,
-            pixels,
-        })
+        Ok(Self { width, height, pixels })
     }
 
     /// A frame of one colour.
@@ -67,11 +63,7 @@ impl Plane {
     /// A plane from its values; fails if `values.len() != width * height` or the plane is empty.
     pub fn new(width: usize, height: usize, values: Vec<f32>) -> Result<Self, ModelError> {
         check_size(width, height, values.len())?;
-        Ok(Self {
-            width,
-            height,
-            values,
-        })
+        Ok(Self { width, height, values })
     }
 
     /// Width in pixels.
@@ -97,14 +89,10 @@ impl Plane {
 
 fn check_size(width: usize, height: usize, len: usize) -> Result<(), ModelError> {
     if width == 0 || height == 0 {
-        return Err(ModelError::InvalidFrame(format!(
-            "empty frame {width}x{height}"
-        )));
+        return Err(ModelError::InvalidFrame(format!("empty frame {width}x{height}")));
     }
     if width.checked_mul(height) != Some(len) {
-        return Err(ModelError::InvalidFrame(format!(
-            "{len} samples for a {width}x{height} frame"
-        )));
+        return Err(ModelError::InvalidFrame(format!("{len} samples for a {width}x{height} frame")));
     }
     Ok(())
 }

@@ -58,14 +58,10 @@ impl SpatialSigma {
 /// Photopic `Y` (Eq. 6) and scotopic `Y'` (Eq. 7) of a scene frame, raised to [`LUMINANCE_FLOOR`].
 pub fn luminance_planes(scene: &Frame) -> (Plane, Plane) {
     let pair: Vec<[f32; 2]> = schedule::map(scene.pixels(), |&rgb| {
-        [
-            colour::photopic(rgb).max(LUMINANCE_FLOOR),
-            colour::scotopic(rgb).max(LUMINANCE_FLOOR),
-        ]
+        [colour::photopic(rgb).max(LUMINANCE_FLOOR), colour::scotopic(rgb).max(LUMINANCE_FLOOR)]
     });
     let (w, h) = (scene.width(), scene.height());
-    let plane =
-        |k: usize| Plane::new(w, h, pair.iter().map(|p| p[k]).collect()).expect("frame size");
+    let plane = |k: usize| Plane::new(w, h, pair.iter().map(|p| p[k]).collect()).expect("frame size");
     (plane(0), plane(1))
 }
 
@@ -86,8 +82,5 @@ pub fn adaptation_maps(
     kernel: &BilateralKernel,
     filter: &dyn AdaptationFilter,
 ) -> AdaptationMaps {
-    AdaptationMaps {
-        cone: filter.filter(photopic, kernel),
-        rod: filter.filter(scotopic, kernel),
-    }
+    AdaptationMaps { cone: filter.filter(photopic, kernel), rod: filter.filter(scotopic, kernel) }
 }

@@ -54,11 +54,7 @@ impl StaticOperator {
     pub fn validate(&self) -> Result<(), ModelError> {
         self.sigma_s.validate()?;
         if !(self.sigma_g_relative.is_finite() && self.sigma_g_relative > 0.0) {
-            return Err(ModelError::invalid(
-                "sigma_g",
-                self.sigma_g_relative,
-                "must be > 0",
-            ));
+            return Err(ModelError::invalid("sigma_g", self.sigma_g_relative, "must be > 0"));
         }
         for r in [self.cone, self.rod] {
             if !(r.alpha.is_finite() && r.beta.is_finite() && r.beta > 0.0) {
@@ -70,10 +66,7 @@ impl StaticOperator {
 
     /// The bilateral kernel for a frame of this size.
     pub fn kernel(&self, width: usize, height: usize) -> BilateralKernel {
-        BilateralKernel {
-            sigma_s: self.sigma_s.pixels(width, height),
-            sigma_g_relative: self.sigma_g_relative,
-        }
+        BilateralKernel { sigma_s: self.sigma_s.pixels(width, height), sigma_g_relative: self.sigma_g_relative }
     }
 
     /// Map a scene (linear Rec. 709 RGB, cd/m²) to display luminance (cd/m²), computing `I_A` with `filter`.
@@ -84,10 +77,7 @@ impl StaticOperator {
         let adaptation = local::adaptation_maps(&photopic, &scotopic, &kernel, filter);
         drop((photopic, scotopic));
         let display = self.respond(scene, &adaptation);
-        Ok(Mapped {
-            display,
-            adaptation,
-        })
+        Ok(Mapped { display, adaptation })
     }
 
     /// Eq. (4), (5), (11), (12), (13) for every pixel, given the adaptation maps.
@@ -130,12 +120,7 @@ mod tests {
             for p in m.display.pixels() {
                 assert!((p[1] - 81.670).abs() < 0.01, "{}: {p:?}", filter.name());
             }
-            assert!(m
-                .adaptation
-                .cone
-                .values()
-                .iter()
-                .all(|v| (v - 400.0).abs() < 0.01));
+            assert!(m.adaptation.cone.values().iter().all(|v| (v - 400.0).abs() < 0.01));
         }
     }
 
@@ -163,10 +148,7 @@ mod tests {
         let mut op = StaticOperator::default();
         op.display.adaptation = -1.0;
         assert!(op.map(&scene, &Exact).is_err());
-        let op = StaticOperator {
-            sigma_s: SpatialSigma::Pixels(0.0),
-            ..Default::default()
-        };
+        let op = StaticOperator { sigma_s: SpatialSigma::Pixels(0.0), ..Default::default() };
         assert!(op.map(&scene, &Exact).is_err());
     }
 }

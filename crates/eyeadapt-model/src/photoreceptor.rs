@@ -26,15 +26,9 @@ pub struct Receptor {
 
 impl Receptor {
     /// The cones of the paper (Eq. 2, 4).
-    pub const CONE: Self = Self {
-        alpha: ALPHA,
-        beta: BETA_CONE,
-    };
+    pub const CONE: Self = Self { alpha: ALPHA, beta: BETA_CONE };
     /// The rods of the paper (Eq. 3, 4).
-    pub const ROD: Self = Self {
-        alpha: ALPHA,
-        beta: BETA_ROD,
-    };
+    pub const ROD: Self = Self { alpha: ALPHA, beta: BETA_ROD };
 
     /// Ledda et al. 2004, Eq. (4)/(5): half-saturation `sigma = I_A^alpha * beta` from the adaptation luminance
     /// `i_a` (cd/m²).
@@ -74,10 +68,7 @@ mod tests {
 
     #[test]
     fn response_by_hand() {
-        assert!(
-            (response(7.0, 7.0, N) - 0.5).abs() < 1e-6,
-            "R(sigma) = 1/2 by definition"
-        );
+        assert!((response(7.0, 7.0, N) - 0.5).abs() < 1e-6, "R(sigma) = 1/2 by definition");
         // 2^0.73 = 1.658639; 1.658639 / 2.658639 = 0.623868.
         assert!((response(2.0, 1.0, N) - 0.623_868).abs() < 1e-5);
         assert_eq!(response(0.0, 1.0, N), 0.0);
@@ -95,19 +86,10 @@ mod tests {
 
     #[test]
     fn closed_form_matches_the_printed_inverse() {
-        for &(y, sigma) in &[
-            (0.01, 3.0),
-            (1.0, 1.0),
-            (50.0, 12.0),
-            (800.0, 60.0),
-            (1e-4, 0.02),
-        ] {
+        for &(y, sigma) in &[(0.01, 3.0), (1.0, 1.0), (50.0, 12.0), (800.0, 60.0), (1e-4, 0.02)] {
             let printed = inverse_response(response(y, sigma, N), 74.3, N);
             let closed = relayed_luminance(y, sigma, 74.3);
-            assert!(
-                (printed - closed).abs() <= 1e-3 * closed,
-                "{y} {sigma}: {printed} vs {closed}"
-            );
+            assert!((printed - closed).abs() <= 1e-3 * closed, "{y} {sigma}: {printed} vs {closed}");
         }
     }
 

@@ -8,9 +8,7 @@ use rayon::prelude::*;
 
 /// Run `f(row_index, row)` on every `width`-long row of `out`, in parallel.
 pub fn for_each_row<T: Send>(out: &mut [T], width: usize, f: impl Fn(usize, &mut [T]) + Sync) {
-    out.par_chunks_mut(width.max(1))
-        .enumerate()
-        .for_each(|(y, row)| f(y, row));
+    out.par_chunks_mut(width.max(1)).enumerate().for_each(|(y, row)| f(y, row));
 }
 
 /// Map every element of `input` to `out` in parallel (`out.len() == input.len()`).

@@ -9,11 +9,7 @@ use std::path::PathBuf;
 pub fn data_dir() -> PathBuf {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../..");
     let d = root.join("shared/data");
-    assert!(
-        d.is_dir(),
-        "the shared data folder is missing: {}",
-        d.display()
-    );
+    assert!(d.is_dir(), "the shared data folder is missing: {}", d.display());
     d
 }
 
@@ -30,15 +26,7 @@ pub fn stills() -> Vec<PathBuf> {
 
 /// Luminance/chroma EXRs, which this version reports as not supported yet.
 pub fn is_luminance_chroma(name: &str) -> bool {
-    [
-        "CrissyField",
-        "Flowers",
-        "MtTamNorth",
-        "StarField",
-        "office_comp_b44.exr",
-    ]
-    .iter()
-    .any(|n| name.contains(n))
+    ["CrissyField", "Flowers", "MtTamNorth", "StarField", "office_comp_b44.exr"].iter().any(|n| name.contains(n))
 }
 
 /// Box-downsample by an integer factor.
@@ -59,10 +47,7 @@ pub fn downsample(frame: &Frame, f: usize) -> Frame {
 
 /// 8-bit sRGB codes of display-relative linear pixels.
 pub fn codes(sdr: &[[f32; 3]]) -> Vec<u8> {
-    sdr.iter()
-        .flatten()
-        .map(|&v| (eyeadapt_io::sdr::srgb_encode(v) * 255.0).round() as u8)
-        .collect()
+    sdr.iter().flatten().map(|&v| (eyeadapt_io::sdr::srgb_encode(v) * 255.0).round() as u8).collect()
 }
 
 /// Path of the built `eyeadapt` binary.

@@ -16,9 +16,7 @@ impl AdaptationFilter for Exact {
     fn filter(&self, luminance: &Plane, kernel: &BilateralKernel) -> Plane {
         let (w, h) = (luminance.width(), luminance.height());
         let r = kernel.spatial_radius();
-        let f: Vec<f32> = (0..=r)
-            .map(|d| kernel.spatial_weight((d * d) as f32))
-            .collect();
+        let f: Vec<f32> = (0..=r).map(|d| kernel.spatial_weight((d * d) as f32)).collect();
         let values = luminance.values();
         let mut out = vec![0.0f32; w * h];
         schedule::for_each_row(&mut out, w, |y, row| {

@@ -35,10 +35,7 @@ pub struct BilateralGrid {
 
 impl Default for BilateralGrid {
     fn default() -> Self {
-        Self {
-            spatial_samples_per_sigma: 2.0,
-            range_samples_per_sigma: 4.0,
-        }
+        Self { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 4.0 }
     }
 }
 
@@ -77,9 +74,7 @@ impl AdaptationFilter for BilateralGrid {
         }
         let (w, h) = (luminance.width(), luminance.height());
         let ln: Vec<f32> = schedule::map(luminance.values(), |v| v.max(f32::MIN_POSITIVE).ln());
-        let (z_min, z_max) = ln
-            .iter()
-            .fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
+        let (z_min, z_max) = ln.iter().fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
 
         let cell_z = kernel.sigma_g_relative / self.range_samples_per_sigma;
         let gz = ((z_max - z_min) / cell_z).floor() as usize + 2;
@@ -88,14 +83,7 @@ impl AdaptationFilter for BilateralGrid {
         while extent(cell_px, w) * extent(cell_px, h) * gz > MAX_CELLS {
             cell_px *= 1.25;
         }
-        let layout = Layout {
-            gw: extent(cell_px, w),
-            gh: extent(cell_px, h),
-            gz,
-            cell_px,
-            cell_z,
-            z_min,
-        };
+        let layout = Layout { gw: extent(cell_px, w), gh: extent(cell_px, h), gz, cell_px, cell_z, z_min };
 
         let mut grid = splat(luminance.values(), &ln, w, &layout);
         blur_range(&mut grid, &layout, kernel);
@@ -143,17 +131,10 @@ fn splat(values: &[f32], ln: &[f32], w: usize, l: &Layout) -> Vec<[f32; 2]> {
 fn blur_range(grid: &mut [[f32; 2]], l: &Layout, kernel: &BilateralKernel) {
     // Undo the widening of the two tents along z (variance cell_z²/3) by evaluating the kernel slightly narrower.
     let sg = kernel.sigma_g_relative;
-    let narrow = sg
-        / (sg * sg - l.cell_z * l.cell_z / 3.0)
-            .max(sg * sg * 0.25)
-            .sqrt();
+    let narrow = sg / (sg * sg - l.cell_z * l.cell_z / 3.0).max(sg * sg * 0.25).sqrt();
     let tap = |k: i64| kernel.range_weight_log(k as f32 * l.cell_z * narrow);
-    let reach = |dir: i64| {
-        (1..)
-            .take_while(|&k| k < l.gz as i64 && tap(dir * k) > RANGE_TAP_CUTOFF)
-            .last()
-            .unwrap_or(0)
-    };
+    let reach =
+        |dir: i64| (1..).take_while(|&k| k < l.gz as i64 && tap(dir * k) > RANGE_TAP_CUTOFF).last().unwrap_or(0);
     let (below, above) = (reach(-1), reach(1));
     let taps: Vec<f32> = (-below..=above).map(tap).collect();
     grid.par_chunks_mut(l.gz).for_each_init(
@@ -185,9 +166,7 @@ fn blur_range(grid: &mut [[f32; 2]], l: &Layout, kernel: &BilateralKernel) {
 
 fn gaussian_taps(sigma: f32) -> Vec<f32> {
     let r = (3.0 * sigma).ceil() as i64;
-    (-r..=r)
-        .map(|k| (-(k * k) as f32 / (2.0 * sigma * sigma)).exp())
-        .collect()
+    (-r..=r).map(|k| (-(k * k) as f32 / (2.0 * sigma * sigma)).exp()).collect()
 }
 
 /// Separable Gaussian over x, then y, of the whole grid (zero outside it: nothing is there).
@@ -215,20 +194,18 @@ fn blur_space(grid: &mut [[f32; 2]], l: &Layout, taps: &[f32]) {
     );
     // Along y, row by row from an unchanged copy.
     let src = grid.to_vec();
-    grid.par_chunks_mut(row_len)
-        .enumerate()
-        .for_each(|(gy, out)| {
-            out.iter_mut().for_each(|c| *c = [0.0; 2]);
-            let gy = gy as i64;
-            for k in (-r).max(-gy)..=r.min(l.gh as i64 - 1 - gy) {
-                let t = taps[(k + r) as usize];
-                let s = &src[(gy + k) as usize * row_len..(gy + k + 1) as usize * row_len];
-                for (o, s) in out.iter_mut().zip(s) {
-                    o[0] += t * s[0];
-                    o[1] += t * s[1];
-                }
+    grid.par_chunks_mut(row_len).enumerate().for_each(|(gy, out)| {
+        out.iter_mut().for_each(|c| *c = [0.0; 2]);
+        let gy = gy as i64;
+        for k in (-r).max(-gy)..=r.min(l.gh as i64 - 1 - gy) {
+            let t = taps[(k + r) as usize];
+            let s = &src[(gy + k) as usize * row_len..(gy + k + 1) as usize * row_len];
+            for (o, s) in out.iter_mut().zip(s) {
+                o[0] += t * s[0];
+                o[1] += t * s[1];
             }
-        });
+        }
+    });
 }
 
 /// Trilinear read of `sum(w I) / sum(w)` at pixel `(x, y)` with `ln I = z`; `None` where the grid holds no weight.
@@ -262,9 +239,7 @@ mod tests {
         let mut v = Vec::with_capacity(w * h);
         for y in 0..h {
             for x in 0..w {
-                seed = seed
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
+                seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
                 let noise = (seed >> 33) as f32 / (1u64 << 31) as f32 - 0.5;
                 let base = if x < w / 2 { 10.0 } else { 100.0 } * (1.0 + 0.02 * y as f32);
                 v.push(base * (1.0 + 0.3 * noise));
@@ -277,20 +252,9 @@ mod tests {
     fn grid_matches_exact_within_a_quarter_percent() {
         let p = noisy_step(120, 80);
         for sigma_s in [4.0, 8.0] {
-            let k = BilateralKernel {
-                sigma_s,
-                sigma_g_relative: 0.15,
-            };
-            let (e, g) = (
-                Exact.filter(&p, &k),
-                BilateralGrid::default().filter(&p, &k),
-            );
-            let worst = e
-                .values()
-                .iter()
-                .zip(g.values())
-                .map(|(a, b)| (b / a - 1.0).abs())
-                .fold(0.0, f32::max);
+            let k = BilateralKernel { sigma_s, sigma_g_relative: 0.15 };
+            let (e, g) = (Exact.filter(&p, &k), BilateralGrid::default().filter(&p, &k));
+            let worst = e.values().iter().zip(g.values()).map(|(a, b)| (b / a - 1.0).abs()).fold(0.0, f32::max);
             // Measured: max 0.16% at both sigmas.
             assert!(worst < 2.5e-3, "sigma_s {sigma_s}: relative error {worst}");
         }
@@ -301,17 +265,11 @@ mod tests {
         for (w, h) in [(1, 1), (1, 40), (40, 1), (3, 2)] {
             let p = noisy_step(w, h);
             for sigma_s in [0.5, 3.0, 30.0] {
-                let k = BilateralKernel {
-                    sigma_s,
-                    sigma_g_relative: 0.15,
-                };
+                let k = BilateralKernel { sigma_s, sigma_g_relative: 0.15 };
                 let g = BilateralGrid::default().filter(&p, &k);
                 let e = Exact.filter(&p, &k);
                 for (a, b) in e.values().iter().zip(g.values()) {
-                    assert!(
-                        b.is_finite() && (b / a - 1.0).abs() < 0.01,
-                        "{w}x{h} sigma {sigma_s}: {a} vs {b}"
-                    );
+                    assert!(b.is_finite() && (b / a - 1.0).abs() < 0.01, "{w}x{h} sigma {sigma_s}: {a} vs {b}");
                 }
             }
         }

@@ -67,17 +67,8 @@ mod tests {
 
     #[test]
     fn log_form_of_the_range_kernel_equals_the_printed_one() {
-        let k = BilateralKernel {
-            sigma_s: 3.0,
-            sigma_g_relative: 0.15,
-        };
-        for &(p, s) in &[
-            (1.0f32, 1.0f32),
-            (1.15, 1.0),
-            (0.85, 1.0),
-            (30.0, 10.0),
-            (2e-3, 4e-3),
-        ] {
+        let k = BilateralKernel { sigma_s: 3.0, sigma_g_relative: 0.15 };
+        for &(p, s) in &[(1.0f32, 1.0f32), (1.15, 1.0), (0.85, 1.0), (30.0, 10.0), (2e-3, 4e-3)] {
             let a = k.range_weight(p, s);
             let b = k.range_weight_log((p / s).ln());
             assert!((a - b).abs() < 1e-5, "{p} {s}: {a} {b}");
