@@ -23,6 +23,6 @@ pub fn load(path: &Path, input: &InputArgs) -> Result<Scene> {
     let calibration = calibration::resolve(input.calibration(), image.info.calibration, &image.frame)
         .with_context(|| format!("{}: calibration", path.display()))?;
     let mut frame = image.frame.clone();
-    frame.pixels_mut().iter_mut().for_each(|p| *p = p.map(|c| c * calibration.scale));
+    calibration::to_luminance(&mut frame, calibration.scale);
     Ok(Scene { image, calibration, frame })
 }

@@ -220,3 +220,15 @@ fn output_is_identical_for_any_thread_count_and_adaptation_map_is_written() {
     let cone: Vec<f32> = maps.layer_data[0].channel_data.list[0].sample_data.values_as_f32().collect();
     assert!(cone.iter().all(|v| v.is_finite() && *v > 0.0));
 }
+
+/// Regression: RGBE exponents near 255 decode to ~3e38, which the calibration scale (179) sent to +Inf; the grid
+/// then indexed out of bounds. Calibrated values are now bounded (MAX_SCENE_LUMINANCE).
+#[test]
+fn regression_huge_rgbe_exponents_do_not_overflow() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.png");
+    let src = common::data_dir().join("edge/rgbe/imagers_scale_exponents.hdr");
+    let o = run(&["map", src.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(rgb8(&out).dimensions(), (256, 8));
+}

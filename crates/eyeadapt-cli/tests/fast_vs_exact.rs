@@ -25,7 +25,7 @@ fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
             eyeadapt_model::calibration::resolve(Default::default(), image.info.calibration, &image.frame).unwrap();
         let f = (image.frame.width().max(image.frame.height()) / 200).max(1);
         let mut scene = common::downsample(&image.frame, f);
-        scene.pixels_mut().iter_mut().for_each(|p| *p = p.map(|c| c * cal.scale));
+        eyeadapt_model::calibration::to_luminance(&mut scene, cal.scale);
         let run = |filter: &dyn eyeadapt_model::filter::AdaptationFilter| {
             let m = op.map(&scene, filter).unwrap();
             common::codes(&m.display.pixels().iter().map(|&p| op.display.to_sdr(p)).collect::<Vec<_>>())

@@ -12,7 +12,7 @@
 //! let image = eyeadapt_io::read("scene.hdr".as_ref(), &Default::default())?; // working-space RGB, file units
 //! let cal = calibration::resolve(Default::default(), image.info.calibration, &image.frame)?;
 //! let mut scene = image.frame;
-//! scene.pixels_mut().iter_mut().for_each(|p| *p = p.map(|c| c * cal.scale)); // cd/m²
+//! calibration::to_luminance(&mut scene, cal.scale); // cd/m²
 //! let op = StaticOperator::default();
 //! let mapped = op.map(&scene, &BilateralGrid::default())?; // display cd/m²
 //! let sdr: Vec<[f32; 3]> = mapped.display.pixels().iter().map(|&p| op.display.to_sdr(p)).collect();

@@ -10,6 +10,18 @@ use crate::ModelError;
 /// Radiance's luminous efficacy, 179 lm/W: cd/m² per unit of a Radiance file, and the default for any file.
 pub const RADIANCE_EFFICACY: f32 = 179.0;
 
+/// The brightest scene luminance the model accepts, cd/m²: far above the sun's disc (about 1.6·10⁹ cd/m²), low
+/// enough that every later power and sum stays finite in f32. Calibrated values above it are lowered to it.
+pub const MAX_SCENE_LUMINANCE: f32 = 1e12;
+
+/// Multiply a frame (file units) by the calibration scale to get cd/m², each channel kept within
+/// [0, [`MAX_SCENE_LUMINANCE`]] (so an overflow to infinity cannot reach the model).
+pub fn to_luminance(frame: &mut Frame, scale: f32) {
+    for p in frame.pixels_mut() {
+        *p = p.map(|c| (c * scale).max(0.0).min(MAX_SCENE_LUMINANCE));
+    }
+}
+
 /// What the user asked for.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum UserCalibration {
@@ -131,6 +143,15 @@ mod tests {
         assert_eq!((r.scale, r.source), (80.0, CalibrationSource::ExrWhiteLuminance));
         let r = resolve(UserCalibration::None, FileCalibration::default(), &f).unwrap();
         assert_eq!((r.scale, r.source), (179.0, CalibrationSource::Default));
+    }
+
+    #[test]
+    fn scaling_stays_finite() {
+        let mut f = grey(&[f32::MAX, 2.0, -1.0]);
+        to_luminance(&mut f, 179.0);
+        assert_eq!(f.pixels()[0], [MAX_SCENE_LUMINANCE; 3]);
+        assert_eq!(f.pixels()[1], [358.0; 3]);
+        assert_eq!(f.pixels()[2], [0.0; 3]);
     }
 
     #[test]

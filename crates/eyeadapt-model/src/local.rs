@@ -1,6 +1,7 @@
 //! Local adaptation: the adaptation luminance `I_A(x, y)` of cones and rods from the bilateral filter
 //! (Ledda et al. 2004, section 4.2, Eq. 8-10; MODEL.md §3).
 
+use crate::calibration::MAX_SCENE_LUMINANCE;
 use crate::colour;
 use crate::filter::{AdaptationFilter, BilateralKernel};
 use crate::frame::{Frame, Plane};
@@ -55,11 +56,12 @@ impl SpatialSigma {
     }
 }
 
-/// Photopic `Y` (Eq. 6) and scotopic `Y'` (Eq. 7) of a scene frame, raised to [`LUMINANCE_FLOOR`].
+/// Photopic `Y` (Eq. 6) and scotopic `Y'` (Eq. 7) of a scene frame, raised to [`LUMINANCE_FLOOR`] and lowered to
+/// [`MAX_SCENE_LUMINANCE`] (NaN becomes the floor), so the filters always see finite, positive values.
 pub fn luminance_planes(scene: &Frame) -> (Plane, Plane) {
-    let pair: Vec<[f32; 2]> = schedule::map(scene.pixels(), |&rgb| {
-        [colour::photopic(rgb).max(LUMINANCE_FLOOR), colour::scotopic(rgb).max(LUMINANCE_FLOOR)]
-    });
+    let bound = |y: f32| y.max(LUMINANCE_FLOOR).min(MAX_SCENE_LUMINANCE);
+    let pair: Vec<[f32; 2]> =
+        schedule::map(scene.pixels(), |&rgb| [bound(colour::photopic(rgb)), bound(colour::scotopic(rgb))]);
     let (w, h) = (scene.width(), scene.height());
     let plane = |k: usize| Plane::new(w, h, pair.iter().map(|p| p[k]).collect()).expect("frame size");
     (plane(0), plane(1))
