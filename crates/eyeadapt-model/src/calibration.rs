@@ -16,6 +16,7 @@ pub const MAX_SCENE_LUMINANCE: f32 = 1e12;
 
 /// Multiply a frame (file units) by the calibration scale to get cd/m², each channel kept within
 /// [0, [`MAX_SCENE_LUMINANCE`]] (so an overflow to infinity cannot reach the model).
+#[allow(clippy::manual_clamp)] // max/min turn NaN into 0, which clamp would keep
 pub fn to_luminance(frame: &mut Frame, scale: f32) {
     for p in frame.pixels_mut() {
         *p = p.map(|c| (c * scale).max(0.0).min(MAX_SCENE_LUMINANCE));

@@ -58,6 +58,7 @@ impl SpatialSigma {
 
 /// Photopic `Y` (Eq. 6) and scotopic `Y'` (Eq. 7) of a scene frame, raised to [`LUMINANCE_FLOOR`] and lowered to
 /// [`MAX_SCENE_LUMINANCE`] (NaN becomes the floor), so the filters always see finite, positive values.
+#[allow(clippy::manual_clamp)] // max/min turn NaN into the floor, which clamp would keep
 pub fn luminance_planes(scene: &Frame) -> (Plane, Plane) {
     let bound = |y: f32| y.max(LUMINANCE_FLOOR).min(MAX_SCENE_LUMINANCE);
     let pair: Vec<[f32; 2]> =
