@@ -12,6 +12,8 @@
 //! | Eq. (11): mesopic factor | [`mesopic`] |
 //! | Eq. (12), (13): display inverse, colour, highlights | [`display`] |
 //! | section 4 as a whole | [`operator`] |
+//! | Eq. (14)-(17), Table 1: the time course of adaptation | [`temporal`] |
+//! | section 5.2: per-pixel state over a sequence | [`adapter`] |
 //!
 //! How passes are run (threads) is kept in [`schedule`], apart from the equations.
 //!
@@ -30,6 +32,7 @@
 //! assert!(sdr.into_iter().all(|p| p.iter().all(|c| (0.0..=1.0).contains(c))));
 //! ```
 
+pub mod adapter;
 pub mod calibration;
 pub mod colour;
 pub mod display;
@@ -40,7 +43,9 @@ pub mod mesopic;
 pub mod operator;
 pub mod photoreceptor;
 pub mod schedule;
+pub mod temporal;
 
+pub use adapter::Adapter;
 pub use frame::{Frame, Plane};
 pub use operator::{Mapped, StaticOperator};
 

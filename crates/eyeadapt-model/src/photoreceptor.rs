@@ -36,6 +36,12 @@ impl Receptor {
     pub fn half_saturation(&self, i_a: f32) -> f32 {
         i_a.powf(self.alpha) * self.beta
     }
+
+    /// The inverse of Eq. (4): the adaptation luminance (cd/m²) whose half-saturation is `sigma`.
+    #[inline]
+    pub fn adaptation_luminance(&self, sigma: f32) -> f32 {
+        (sigma / self.beta).powf(1.0 / self.alpha)
+    }
 }
 
 /// Ledda et al. 2004, Eq. (1)-(3): the response `R = Y^n / (Y^n + sigma^n)` to luminance `y` at half-saturation
@@ -82,6 +88,8 @@ mod tests {
         assert_eq!(Receptor::ROD.half_saturation(1.0), 2.0);
         // Display, Eq. 12 text: 40^0.69 * 5.83 = 74.3173 cd/m².
         assert!((Receptor::CONE.half_saturation(40.0) - 74.3173).abs() < 1e-2);
+        let back = Receptor::ROD.adaptation_luminance(Receptor::ROD.half_saturation(0.37));
+        assert!((back - 0.37).abs() < 1e-5);
     }
 
     #[test]

@@ -25,3 +25,15 @@ pub fn map<A: Sync, B: Send + Default + Clone>(input: &[A], f: impl Fn(&A) -> B 
     map_into(input, &mut out, f);
     out
 }
+
+/// Run `f(row_index, row_a, row_b)` on every pair of `width`-long rows of `a` and `b` (same number of rows), in
+/// parallel.
+pub fn for_each_row_pair<A: Send, B: Send>(
+    a: &mut [A],
+    b: &mut [B],
+    width: usize,
+    f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
+) {
+    let w = width.max(1);
+    a.par_chunks_mut(w).zip(b.par_chunks_mut(w)).enumerate().for_each(|(y, (ra, rb))| f(y, ra, rb));
+}

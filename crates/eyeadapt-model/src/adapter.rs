@@ -1,0 +1,330 @@
+//! The time-dependent operator: frames with their times in, display frames out, one frame of adaptation state kept
+//! in between (Ledda et al. 2004, section 5.2; MODEL.md §7).
+//!
+//! Each pixel holds, for cones and rods separately, the course it is on: `sigma_in`, `sigma_fin`, the time the
+//! course began and the pre-adaptation energy `E` that sets its speed. Every frame gives each pixel a target `sigma`
+//! (Eq. 4 on the frame's local adaptation, Eq. 8-10). A target within [`RETARGET_TOLERANCE`] of the course's
+//! starting target only moves `sigma_fin` (slow drifts are followed without restarts); a larger change starts a new
+//! course from the current `sigma_t`, dark or light by its sign, so `sigma_t` never jumps. Time comes from the frames'
+//! timestamps, not their count: with the scene constant between frames, the frame at `t` does not depend on how many
+//! frames came before it.
+
+use crate::display::display_pixel;
+use crate::filter::AdaptationFilter;
+use crate::frame::Frame;
+use crate::local::{self, AdaptationMaps};
+use crate::mesopic::mesopic_factor;
+use crate::photoreceptor::Receptor;
+use crate::temporal::{Direction, System, TimeCourse, MAX_ENERGY};
+use crate::{colour, schedule, Mapped, ModelError, StaticOperator};
+
+/// A change of target `sigma` larger than this (as |ln ratio|, about 5%) starts a new course.
+pub const RETARGET_TOLERANCE: f32 = 0.05;
+
+/// One photoreceptor system's course at one pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Course {
+    sigma_in: f32,
+    sigma_fin: f32,
+    /// The target that started this course: retargets are measured against it.
+    anchor: f32,
+    /// Time the course began, s (f32: millisecond precision for a day of video).
+    start: f32,
+    /// Pre-adaptation energy `E` of Eq. (16), cd/m²·s.
+    energy: f32,
+    direction: Direction,
+}
+
+impl Course {
+    /// Fully adapted to `sigma` since `since`.
+    fn settled(sigma: f32, since: f64) -> Self {
+        Self {
+            sigma_in: sigma,
+            sigma_fin: sigma,
+            anchor: sigma,
+            start: since as f32,
+            energy: 0.0,
+            direction: Direction::Dark,
+        }
+    }
+
+    /// `sigma_t` at time `t` (Eq. 14, 15).
+    fn sigma_at(&self, t: f64, system: System, course: TimeCourse) -> f32 {
+        if self.sigma_in == self.sigma_fin {
+            return self.sigma_fin;
+        }
+        let log_ratio = f64::from((self.sigma_in / self.sigma_fin).log10().abs());
+        let f = course.fraction(system, self.direction, t - f64::from(self.start), f64::from(self.energy), log_ratio);
+        course.interpolate(self.sigma_in, self.sigma_fin, f)
+    }
+
+    /// Take the frame's target `sigma` at time `t`; returns `sigma_t`.
+    fn update(&mut self, target: f32, t: f64, system: System, receptor: &Receptor, course: TimeCourse) -> f32 {
+        let now = self.sigma_at(t, system, course);
+        if (target / self.anchor).ln().abs() <= RETARGET_TOLERANCE {
+            self.sigma_fin = target;
+            return self.sigma_at(t, system, course);
+        }
+        // Eq. (16): E = I * t_pre, the pixel's adaptation luminance times the time it has spent on its course.
+        let t_pre = (t - f64::from(self.start)).max(0.0);
+        let energy = (f64::from(receptor.adaptation_luminance(now)) * t_pre).min(MAX_ENERGY);
+        *self = Self {
+            sigma_in: now,
+            sigma_fin: target,
+            anchor: target,
+            start: t as f32,
+            energy: energy as f32,
+            direction: if target < now { Direction::Dark } else { Direction::Light },
+        };
+        now
+    }
+}
+
+/// Per-pixel adaptation state of cones and rods.
+#[derive(Clone, Debug, PartialEq)]
+struct State {
+    width: usize,
+    height: usize,
+    /// `[cone, rod]` per pixel.
+    courses: Vec<[Course; 2]>,
+}
+
+/// What the eye was adapted to before the first frame.
+#[derive(Clone, Copy, Debug)]
+pub enum PreAdaptation<'a> {
+    /// A scene (linear Rec. 709, cd/m²), adapted to locally as the static operator would.
+    Scene(&'a Frame),
+    /// A uniform grey field of this luminance, cd/m².
+    Luminance(f32),
+}
+
+/// The time-dependent operator: a [`StaticOperator`] whose half-saturation follows the time course.
+pub struct Adapter<'f> {
+    operator: StaticOperator,
+    filter: &'f dyn AdaptationFilter,
+    course: TimeCourse,
+    state: Option<State>,
+    pending: Option<([f32; 2], f64)>,
+}
+
+impl<'f> Adapter<'f> {
+    /// An adapter with no history: the first frame is seen fully adapted.
+    pub fn new(
+        operator: StaticOperator,
+        filter: &'f dyn AdaptationFilter,
+        course: TimeCourse,
+    ) -> Result<Self, ModelError> {
+        operator.validate()?;
+        Ok(Self { operator, filter, course, state: None, pending: None })
+    }
+
+    /// Adapt to `before` for `duration` seconds ending at time `t0`; the next frame (at `t >= t0`) starts the course.
+    pub fn pre_adapt(&mut self, before: PreAdaptation<'_>, duration: f64, t0: f64) -> Result<(), ModelError> {
+        if !(duration.is_finite() && duration >= 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "pre-adaptation time",
+                value: duration as f32,
+                why: "must be >= 0 s",
+            });
+        }
+        let since = t0 - duration;
+        match before {
+            PreAdaptation::Scene(scene) => {
+                let maps = self.adaptation(scene);
+                let sigmas = self.targets(&maps);
+                self.state = Some(State {
+                    width: scene.width(),
+                    height: scene.height(),
+                    courses: sigmas
+                        .iter()
+                        .map(|s| [Course::settled(s[0], since), Course::settled(s[1], since)])
+                        .collect(),
+                });
+                self.pending = None;
+            }
+            PreAdaptation::Luminance(l) => {
+                if !(l.is_finite() && l > 0.0) {
+                    return Err(ModelError::InvalidParameter {
+                        name: "pre-adaptation luminance",
+                        value: l,
+                        why: "must be > 0 cd/m²",
+                    });
+                }
+                // A grey field: photopic Y = l, scotopic Y' of the same grey; the state is laid out at the first frame.
+                let sigma = [
+                    self.operator.cone.half_saturation(l),
+                    self.operator.rod.half_saturation(colour::scotopic([l; 3])),
+                ];
+                self.state = None;
+                self.pending = Some((sigma, since));
+            }
+        }
+        Ok(())
+    }
+
+    fn adaptation(&self, scene: &Frame) -> AdaptationMaps {
+        let (photopic, scotopic) = local::luminance_planes(scene);
+        let kernel = self.operator.kernel(scene.width(), scene.height());
+        local::adaptation_maps(&photopic, &scotopic, &kernel, self.filter)
+    }
+
+    /// Eq. (4) on the frame's adaptation maps: the fully adapted `[sigma_cone, sigma_rod]` of each pixel.
+    fn targets(&self, maps: &AdaptationMaps) -> Vec<[f32; 2]> {
+        let (cone, rod) = (self.operator.cone, self.operator.rod);
+        maps.cone
+            .values()
+            .iter()
+            .zip(maps.rod.values())
+            .map(|(&c, &r)| [cone.half_saturation(c), rod.half_saturation(r)])
+            .collect()
+    }
+
+    /// The display frame for `scene` (linear Rec. 709, cd/m²) seen at time `t` (s), updating the state.
+    pub fn process(&mut self, scene: &Frame, t: f64) -> Result<Mapped, ModelError> {
+        let (w, h) = (scene.width(), scene.height());
+        let maps = self.adaptation(scene);
+        let targets = self.targets(&maps);
+        let state = match (self.state.take(), self.pending.take()) {
+            (Some(s), _) if (s.width, s.height) != (w, h) => {
+                return Err(ModelError::InvalidFrame(format!(
+                    "frame size changed from {}x{} to {w}x{h}",
+                    s.width, s.height
+                )))
+            }
+            (Some(s), _) => s,
+            (None, Some((uniform, since))) => State {
+                width: w,
+                height: h,
+                courses: vec![[Course::settled(uniform[0], since), Course::settled(uniform[1], since)]; w * h],
+            },
+            (None, None) => State {
+                width: w,
+                height: h,
+                courses: targets.iter().map(|s| [Course::settled(s[0], t), Course::settled(s[1], t)]).collect(),
+            },
+        };
+        let mut state = state;
+        let (op, course) = (self.operator, self.course);
+        let sigma_disp = op.display.sigma();
+        let mut out = vec![[0.0f32; 3]; w * h];
+        let cone_ia = maps.cone.values();
+        schedule::for_each_row_pair(&mut out, &mut state.courses, w, |y, out_row, course_row| {
+            for (x, (o, c)) in out_row.iter_mut().zip(course_row.iter_mut()).enumerate() {
+                let i = y * w + x;
+                let rgb = scene.pixels()[i];
+                let sigma_cone = c[0].update(targets[i][0], t, System::Cone, &op.cone, course);
+                let sigma_rod = c[1].update(targets[i][1], t, System::Rod, &op.rod, course);
+                *o = display_pixel(
+                    rgb,
+                    colour::scotopic(rgb),
+                    sigma_cone,
+                    sigma_rod,
+                    mesopic_factor(cone_ia[i]),
+                    sigma_disp,
+                );
+            }
+        });
+        self.state = Some(state);
+        Ok(Mapped { display: Frame::new(w, h, out).expect("frame size"), adaptation: maps })
+    }
+
+    /// Bytes of adaptation state held (one frame's worth, whatever the length of the sequence).
+    pub fn state_bytes(&self) -> usize {
+        self.state.as_ref().map_or(0, |s| s.courses.len() * std::mem::size_of::<[Course; 2]>())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::Exact;
+
+    fn grey(l: f32) -> Frame {
+        Frame::filled(6, 4, [l; 3]).unwrap()
+    }
+
+    fn luminance(f: &Frame) -> f32 {
+        colour::photopic(f.pixels()[0])
+    }
+
+    #[test]
+    fn constant_scene_is_the_static_operator() {
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+            let scene = grey(30.0);
+            let fixed = StaticOperator::default().map(&scene, &Exact).unwrap().display;
+            for t in [0.0, 1.0, 100.0] {
+                assert_eq!(a.process(&scene, t).unwrap().display, fixed);
+            }
+        }
+    }
+
+    #[test]
+    fn dark_adaptation_recovers_to_the_static_output() {
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+            a.pre_adapt(PreAdaptation::Luminance(100.0), 300.0, 0.0).unwrap();
+            let dim = grey(0.01);
+            let fixed = luminance(&StaticOperator::default().map(&dim, &Exact).unwrap().display);
+            let mut last = 0.0;
+            for t in [0.0, 1.0, 5.0, 30.0, 60.0, 300.0, 600.0, 700.0, 900.0, 1200.0, 1800.0, 2400.0] {
+                let y = luminance(&a.process(&dim, t).unwrap().display);
+                assert!(y >= last, "{course:?}: visibility rises monotonically ({t} s: {y} < {last})");
+                if t == 0.0 {
+                    assert!(y < 0.01 * fixed, "{course:?}: near black right after the switch: {y} vs {fixed}");
+                }
+                last = y;
+            }
+            assert!((last / fixed - 1.0).abs() < 0.01, "{course:?}: at 40 min within 1% of static: {last} vs {fixed}");
+        }
+    }
+
+    #[test]
+    fn light_adaptation_starts_overexposed_and_settles() {
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+            a.pre_adapt(PreAdaptation::Luminance(0.01), 600.0, 0.0).unwrap();
+            let bright = grey(1000.0);
+            let fixed = luminance(&StaticOperator::default().map(&bright, &Exact).unwrap().display);
+            let first = luminance(&a.process(&bright, 0.0).unwrap().display);
+            assert!(first > 5.0 * fixed, "{course:?}: over-exposed at first: {first} vs {fixed}");
+            let settled = luminance(&a.process(&bright, 200.0).unwrap().display);
+            assert!((settled / fixed - 1.0).abs() < 0.01, "{course:?}: settled within rho: {settled} vs {fixed}");
+        }
+    }
+
+    #[test]
+    fn history_matters_and_step_size_does_not() {
+        let course = TimeCourse::Paper;
+        let at = |pre: f32, scene: f32, steps: &[f64]| {
+            let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+            a.pre_adapt(PreAdaptation::Luminance(pre), 300.0, 0.0).unwrap();
+            let s = grey(scene);
+            let mut y = 0.0;
+            for &t in steps {
+                y = luminance(&a.process(&s, t).unwrap().display);
+            }
+            y
+        };
+        let coarse: Vec<f64> = (0..=60).map(f64::from).collect();
+        let fine: Vec<f64> = (0..=600).map(|i| f64::from(i) / 10.0).collect();
+        let (a, b) = (at(100.0, 0.5, &coarse), at(100.0, 0.5, &fine));
+        assert!((a / b - 1.0).abs() < 1e-5, "frame at 60 s independent of the step: {a} vs {b}");
+        // Dark-before-light differs from light-before-dark at the same time after the switch.
+        assert!((at(0.01, 100.0, &[0.0, 5.0]) / at(100.0, 0.01, &[0.0, 5.0]) - 1.0).abs() > 0.1);
+    }
+
+    #[test]
+    fn state_is_one_frame_whatever_the_length() {
+        let mut a = Adapter::new(StaticOperator::default(), &Exact, TimeCourse::Fitted).unwrap();
+        let s = grey(1.0);
+        a.process(&s, 0.0).unwrap();
+        let bytes = a.state_bytes();
+        for i in 1..200 {
+            a.process(&grey(1.0 + (i % 7) as f32), f64::from(i) * 0.04).unwrap();
+        }
+        assert_eq!(a.state_bytes(), bytes);
+        assert_eq!(bytes, 24 * 2 * 24, "24 pixels of two 24-byte courses");
+        assert!(a.process(&Frame::filled(3, 3, [1.0; 3]).unwrap(), 9.0).is_err(), "a size change is an error");
+    }
+}
