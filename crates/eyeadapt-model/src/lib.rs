@@ -14,6 +14,7 @@
 //! | section 4 as a whole | [`operator`] |
 //! | Eq. (14)-(17), Table 1: the time course of adaptation | [`temporal`] |
 //! | section 5.2: per-pixel state over a sequence | [`adapter`] |
+//! | section 6.1: the dark-adaptation (TVI) experiment | [`validation`] |
 //!
 //! How passes are run (threads) is kept in [`schedule`], apart from the equations.
 //!
@@ -44,6 +45,7 @@ pub mod operator;
 pub mod photoreceptor;
 pub mod schedule;
 pub mod temporal;
+pub mod validation;
 
 pub use adapter::Adapter;
 pub use frame::{Frame, Plane};

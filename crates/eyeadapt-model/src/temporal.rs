@@ -120,7 +120,7 @@ impl Fitted {
     /// Cone dark time constant, s, at no pre-adaptation energy and at the cap.
     pub const CONE_TAU: (f64, f64) = (30.0, 100.0);
     /// Rod delay before the rod branch, s, at no pre-adaptation energy and at the cap.
-    pub const ROD_DELAY: (f64, f64) = (120.0, 480.0);
+    pub const ROD_DELAY: (f64, f64) = (0.0, 60.0);
     /// Rate of the rod branch, log10 units of `sigma` per second (0.2 a minute).
     pub const ROD_RATE: f64 = 0.2 / 60.0;
     /// Width of the easing into `sigma_fin` at the end of the rod branch, log10 units.

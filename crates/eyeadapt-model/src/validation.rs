@@ -1,0 +1,219 @@
+//! The paper's validation of dark adaptation (Ledda et al. 2004, section 6.1, Fig. 10-11; MODEL.md §8).
+//!
+//! A bright white pre-adaptation, then scenes of a dim constant background with a central target of increasing
+//! luminance, each watched for 40 minutes. The paper's observers are replaced by an absolute criterion: a target is
+//! *seen* when its displayed luminance exceeds the background's by the display viewer's just-noticeable difference,
+//! [`Tvi::jnd`] (1% of the display adaptation level `L_da` by default, Weber's fraction at photopic levels). A
+//! contrast-ratio criterion cannot work: where target and background share the same `sigma_t`, their displayed ratio
+//! is constant in time (MODEL.md §8).
+
+use crate::adapter::{Adapter, PreAdaptation};
+use crate::filter::AdaptationFilter;
+use crate::temporal::TimeCourse;
+use crate::{colour, Frame, ModelError, StaticOperator};
+
+/// The experiment's set-up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tvi {
+    /// Pre-adaptation luminance (white), cd/m².
+    pub white: f32,
+    /// How long the white was seen, s.
+    pub white_duration: f64,
+    /// Background luminance of the test scenes, cd/m².
+    pub background: f32,
+    /// Target luminances, cd/m² (at least 20, log-spaced, by default).
+    pub targets: Vec<f32>,
+    /// How long each scene is watched, s.
+    pub duration: f64,
+    /// Just-noticeable difference of displayed luminance, cd/m².
+    pub jnd: f32,
+    /// Side of the square test image and of its central target, pixels.
+    pub size: (usize, usize),
+}
+
+impl Tvi {
+    /// The default experiment: 1000 cd/m² white for 5 min (its energy is far above the cap of Eq. 16: a strong
+    /// bleach), a 10^-3 cd/m² background (scotopic), 36 targets log-spaced from 1.2× the background to 30 cd/m²,
+    /// 40 minutes each, JND 1% of `L_da`.
+    pub fn standard(op: &StaticOperator) -> Self {
+        let (lo, hi, n) = (1.2e-5f32.log10(), 30f32.log10(), 40);
+        let targets = (0..n).map(|i| 10f32.powf(lo + (hi - lo) * i as f32 / (n - 1) as f32)).collect();
+        Self {
+            white: 1000.0,
+            white_duration: 300.0,
+            background: 1e-5,
+            targets,
+            duration: 2400.0,
+            jnd: 0.01 * op.display.adaptation,
+            size: (24, 8),
+        }
+    }
+
+    /// The times at which the scene is looked at: every second for the first two minutes, then every 5 s.
+    pub fn times(&self) -> Vec<f64> {
+        let mut t: Vec<f64> = (0..120).map(f64::from).collect();
+        let mut s = 120.0;
+        while s <= self.duration {
+            t.push(s);
+            s += 5.0;
+        }
+        t
+    }
+
+    /// The test scene for one target: a uniform background with a central square target (grey, D65).
+    pub fn scene(&self, target: f32) -> Frame {
+        let (n, k) = self.size;
+        let (a, b) = ((n - k) / 2, (n + k) / 2);
+        let px = (0..n * n)
+            .map(|i| {
+                let (x, y) = (i % n, i / n);
+                let l = if (a..b).contains(&x) && (a..b).contains(&y) { target } else { self.background };
+                [l; 3]
+            })
+            .collect();
+        Frame::new(n, n, px).expect("square frame")
+    }
+}
+
+/// When one target was first seen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Detection {
+    /// Target luminance, cd/m².
+    pub target: f32,
+    /// Seconds after the white went off; `None` if not seen within the experiment.
+    pub seen: Option<f64>,
+}
+
+/// Displayed luminance of the target (centre pixel) minus that of the background (a corner), cd/m², clipped at the
+/// display peak as the display would.
+fn displayed_difference(display: &Frame, op: &StaticOperator) -> f32 {
+    let n = display.width();
+    let y = |i: usize| colour::photopic(display.pixels()[i]).min(op.display.peak);
+    y((n / 2) * n + n / 2) - y(0)
+}
+
+/// Run the experiment for every target.
+pub fn run(
+    setup: &Tvi,
+    op: &StaticOperator,
+    filter: &dyn AdaptationFilter,
+    course: TimeCourse,
+) -> Result<Vec<Detection>, ModelError> {
+    let times = setup.times();
+    setup
+        .targets
+        .iter()
+        .map(|&target| {
+            let scene = setup.scene(target);
+            let mut adapter = Adapter::new(*op, filter, course)?;
+            adapter.pre_adapt(PreAdaptation::Luminance(setup.white), setup.white_duration, 0.0)?;
+            for &t in &times {
+                let shown = adapter.process(&scene, t)?;
+                if displayed_difference(&shown.display, op) >= setup.jnd {
+                    return Ok(Detection { target, seen: Some(t) });
+                }
+            }
+            Ok(Detection { target, seen: None })
+        })
+        .collect()
+}
+
+/// The threshold curve: for each time, log10 of the dimmest target seen by then (`None` before any is seen).
+pub fn threshold_curve(detections: &[Detection], times: &[f64]) -> Vec<(f64, Option<f64>)> {
+    times
+        .iter()
+        .map(|&t| {
+            let seen = detections.iter().filter(|d| d.seen.is_some_and(|s| s <= t)).map(|d| d.target);
+            (t, seen.fold(None, |m: Option<f32>, v| Some(m.map_or(v, |m| m.min(v)))).map(|v| f64::from(v).log10()))
+        })
+        .collect()
+}
+
+/// The shape of the threshold curve: where the rod branch begins and how fast it falls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Branches {
+    /// The rod-cone break, s: the first time after the cone plateau at which the threshold has fallen
+    /// [`BREAK_DROP`] log10 units below the plateau.
+    pub break_s: f64,
+    /// log10 of the threshold on the cone plateau (where the curve is flattest between 2 and 20 minutes).
+    pub plateau: f64,
+    /// log10 of the final threshold (at the end of the experiment).
+    pub final_threshold: f64,
+    /// Mean fall of the rod branch, log10 units per minute: from the plateau at the break down to within 0.2 log10
+    /// units of the final threshold.
+    pub rod_rate: f64,
+    /// Latest time a target was first seen, s.
+    pub last_seen_s: f64,
+}
+
+/// How far (log10 units) below the cone plateau the threshold must fall to mark the break: a little less than the
+/// spacing of the standard targets (0.165 log10 units), so one more target seen is enough.
+pub const BREAK_DROP: f64 = 0.15;
+
+/// Find the two branches of the threshold curve. The plateau is where the curve falls slowest (least-squares slope
+/// over 3-minute windows, sampled every 10 s) between 2 and 20 minutes; the break is the first time after it at
+/// which the threshold is [`BREAK_DROP`] below the plateau. `None` if the curve never falls again after its plateau.
+pub fn branches(detections: &[Detection], times: &[f64]) -> Option<Branches> {
+    let curve: Vec<(f64, f64)> = threshold_curve(detections, times)
+        .into_iter()
+        .filter_map(|(t, v)| v.map(|v| (t, v)))
+        .filter(|(t, _)| (*t as i64) % 10 == 0)
+        .collect();
+    let final_threshold = curve.last()?.1;
+    // Fall rate (log10 per minute) by least squares over t ± 90 s.
+    let rate = |t: f64| {
+        let w: Vec<&(f64, f64)> = curve.iter().filter(|(s, _)| (s - t).abs() <= 90.0).collect();
+        let n = w.len() as f64;
+        let (mt, mv) = (w.iter().map(|p| p.0).sum::<f64>() / n, w.iter().map(|p| p.1).sum::<f64>() / n);
+        let cov: f64 = w.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum();
+        let var: f64 = w.iter().map(|p| (p.0 - mt).powi(2)).sum();
+        -60.0 * cov / var
+    };
+    let window = curve.iter().filter(|(t, _)| (120.0..=1200.0).contains(t));
+    let &(t_plateau, plateau) = window.min_by(|a, b| rate(a.0).total_cmp(&rate(b.0)))?;
+    let &(break_s, _) = curve.iter().find(|(t, v)| *t > t_plateau && *v <= plateau - BREAK_DROP)?;
+    let &(end, end_value) = curve.iter().find(|(t, v)| *t >= break_s && *v - final_threshold <= 0.2)?;
+    let last_seen_s = detections.iter().filter_map(|d| d.seen).fold(0.0, f64::max);
+    let rod_rate = if end > break_s { (plateau - end_value) / ((end - break_s) / 60.0) } else { f64::INFINITY };
+    Some(Branches { break_s, plateau, final_threshold, rod_rate, last_seen_s })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::Exact;
+
+    #[test]
+    fn tvi_falls_in_two_branches_with_the_break_at_7_to_12_minutes() {
+        let op = StaticOperator::default();
+        let setup = Tvi::standard(&op);
+        assert!(setup.targets.len() >= 20);
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            let d = run(&setup, &op, &Exact, course).unwrap();
+            let curve = threshold_curve(&d, &setup.times());
+            let first = curve.iter().find_map(|p| p.1).unwrap();
+            let last = curve.last().unwrap().1.unwrap();
+            assert!(first - last > 3.0, "{course:?}: the threshold falls by over 3 log10 units: {first} -> {last}");
+            let b = branches(&d, &setup.times()).unwrap_or_else(|| panic!("{course:?}: two branches"));
+            assert!((420.0..=720.0).contains(&b.break_s), "{course:?}: break at {} s", b.break_s);
+            let cones = d.iter().filter(|x| x.seen.is_some_and(|s| s < b.break_s)).count();
+            let rods = d.iter().filter(|x| x.seen.is_some_and(|s| s >= b.break_s)).count();
+            assert!(cones >= 5 && rods >= 5, "{course:?}: {cones} targets before the break, {rods} after");
+            assert!(b.plateau - b.final_threshold > 2.5, "{course:?}: rods reach far below the cone plateau");
+            if course == TimeCourse::Fitted {
+                assert!((0.15..=0.3).contains(&b.rod_rate), "fitted rod branch: {} log10/min", b.rod_rate);
+                assert!(b.last_seen_s > 1500.0, "fitted: targets still first seen after 25 min ({} s)", b.last_seen_s);
+            }
+        }
+    }
+
+    #[test]
+    fn bright_targets_are_seen_at_once_and_the_dimmest_never() {
+        let op = StaticOperator::default();
+        let mut setup = Tvi::standard(&op);
+        setup.targets = vec![30.0, 1.0000001e-5];
+        let d = run(&setup, &op, &Exact, TimeCourse::Paper).unwrap();
+        assert_eq!(d[0].seen, Some(0.0));
+        assert_eq!(d[1].seen, None, "a target equal to the background is never seen");
+    }
+}
