@@ -5,6 +5,7 @@ use eyeadapt_model::calibration::UserCalibration;
 use eyeadapt_model::display::{Display, Highlights, DEFAULT_ADAPTATION, DEFAULT_KNEE, DEFAULT_PEAK};
 use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
 use eyeadapt_model::local::{SpatialSigma, SIGMA_G_RELATIVE, SIGMA_S_RELATIVE};
+use eyeadapt_model::temporal::TimeCourse;
 use eyeadapt_model::StaticOperator;
 use std::path::PathBuf;
 
@@ -40,6 +41,162 @@ pub enum Command {
     Map(MapArgs),
     /// Describe HDR files: size, channels, calibration, luminance statistics.
     Info(InfoArgs),
+    /// Map a frame sequence with adaptation over time, to images or a video (ffmpeg).
+    Sequence(SequenceArgs),
+    /// Show how a scene looks at given times after the light changes (dark or light adaptation).
+    Simulate(SimulateArgs),
+    /// Reproduce the paper's validation: the dark-adaptation threshold experiment, and the time-course curves.
+    #[command(subcommand)]
+    Validate(ValidateCommand),
+}
+
+/// `--time-course`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimeCourseArg {
+    /// Eq. 14-17 exactly as printed.
+    Paper,
+    /// Log-sigma interpolation fitted to the psychophysics (Hecht, Haig and Chase 1937; Baker 1949).
+    Fitted,
+}
+
+impl TimeCourseArg {
+    /// The library's value.
+    pub fn course(self) -> TimeCourse {
+        match self {
+            Self::Paper => TimeCourse::Paper,
+            Self::Fitted => TimeCourse::Fitted,
+        }
+    }
+}
+
+/// A duration argument: `90`, `1.5s`, `5m`, `1h`.
+fn duration(text: &str) -> Result<f64, String> {
+    crate::timing::parse(text)
+}
+
+/// A positive number argument.
+fn positive(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{text}' is not a number > 0")),
+    }
+}
+
+/// What the eye saw before: a file (calibrated by its own metadata) or a luminance in cd/m².
+#[derive(Clone, Debug)]
+pub enum Before {
+    /// A uniform field of this luminance, cd/m².
+    Luminance(f32),
+    /// An HDR file.
+    File(PathBuf),
+}
+
+fn before(text: &str) -> Result<Before, String> {
+    match text.parse::<f32>() {
+        Ok(l) if l.is_finite() && l > 0.0 => Ok(Before::Luminance(l)),
+        Ok(_) => Err(format!("'{text}': a luminance must be > 0 cd/m²")),
+        Err(_) => Ok(Before::File(PathBuf::from(text))),
+    }
+}
+
+/// `eyeadapt sequence`.
+#[derive(Args, Debug)]
+pub struct SequenceArgs {
+    /// Frames: files in order, one folder (its files sorted by name), or a printf pattern (`frame.%04d.exr`).
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Output: a printf pattern of images (`out/frame.%04d.png`) or a video file (.mp4, .mkv, .mov; needs ffmpeg).
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+    /// Frames per second: frame i is seen at i / fps seconds.
+    #[arg(long, value_parser = positive, default_value = "24")]
+    pub fps: f64,
+    /// What the eye was adapted to before the first frame: an HDR file or a luminance in cd/m² (default: the first
+    /// frame itself).
+    #[arg(long, value_name = "FILE|CD_M2", value_parser = before)]
+    pub start_adapted_to: Option<Before>,
+    /// How long the eye had been adapted to --start-adapted-to (sets the energy E of Eq. 16).
+    #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "5m")]
+    pub pre_adaptation_time: f64,
+    /// Time course of adaptation.
+    #[arg(long, value_enum, default_value_t = TimeCourseArg::Paper)]
+    pub time_course: TimeCourseArg,
+    /// Bits per channel: 8 or 10 for video, 8 or 16 for PNG frames.
+    #[arg(long, value_parser = ["8", "10", "16"], default_value = "8")]
+    pub depth: String,
+    /// JPEG quality for .jpg frames.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100), default_value_t = 90)]
+    pub quality: u8,
+}
+
+/// `eyeadapt simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// What the eye saw before the change: an HDR file or a luminance in cd/m² (e.g. 1000 for daylight).
+    #[arg(long, value_name = "FILE|CD_M2", value_parser = before)]
+    pub before: Before,
+    /// How long the eye saw it.
+    #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "5m")]
+    pub before_duration: f64,
+    /// The scene after the change; --scale / --scene-luminance calibrate it (the --before file keeps its own).
+    #[arg(long, value_name = "FILE")]
+    pub scene: PathBuf,
+    /// Calibration of the scene.
+    #[arg(long, value_name = "F", conflicts_with = "scene_luminance")]
+    pub scale: Option<f32>,
+    /// Scale the scene so that its log-average luminance is L cd/m².
+    #[arg(long, value_name = "L")]
+    pub scene_luminance: Option<f32>,
+    /// Times after the change to render.
+    #[arg(long, value_name = "LIST", value_parser = crate::timing::parse_list, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
+    pub at: Vec<f64>,
+    /// Folder for the frames (created if missing), named in time order: 00_1s.png, 01_3s.png, ...
+    #[arg(short, long, value_name = "DIR")]
+    pub output: PathBuf,
+    /// Also write a contact sheet of the frames with their times (PNG).
+    #[arg(long, value_name = "FILE")]
+    pub contact_sheet: Option<PathBuf>,
+    /// Also write a time-lapse video (.mp4/.mkv, needs ffmpeg) from the change to --duration.
+    #[arg(long, value_name = "FILE")]
+    pub video: Option<PathBuf>,
+    /// Length of the time-lapse, scene time.
+    #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "40m")]
+    pub duration: f64,
+    /// Scene seconds per video second.
+    #[arg(long, value_parser = positive, default_value = "60")]
+    pub speedup: f64,
+    /// Frames per second of the time-lapse.
+    #[arg(long, value_parser = positive, default_value = "30")]
+    pub fps: f64,
+    /// Time course of adaptation.
+    #[arg(long, value_enum, default_value_t = TimeCourseArg::Paper)]
+    pub time_course: TimeCourseArg,
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// `eyeadapt validate`.
+#[derive(Subcommand, Debug)]
+pub enum ValidateCommand {
+    /// The dark-adaptation threshold experiment (section 6.1): tvi.csv, tvi.svg, tvi.png.
+    Tvi(ValidateArgs),
+    /// The time-course curves f(t) of Eq. 14-15 for several E, both time courses: curves_dark/light.svg/.png.
+    Curves(ValidateArgs),
+}
+
+/// Arguments of `validate`.
+#[derive(Args, Debug)]
+pub struct ValidateArgs {
+    /// Output folder (created if missing).
+    #[arg(short, long, value_name = "DIR")]
+    pub output: PathBuf,
+    /// Display adaptation level L_da, cd/m² (the JND is 1% of it).
+    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_ADAPTATION)]
+    pub display_adaptation: f32,
 }
 
 /// How input files are read and calibrated.

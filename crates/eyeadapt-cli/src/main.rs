@@ -2,9 +2,16 @@
 //! (0 all done, 1 some files failed, 2 usage).
 
 mod args;
+mod frames;
 mod info;
 mod map;
+mod plot;
 mod scene;
+mod sequence;
+mod simulate;
+mod timing;
+mod validate;
+mod video;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -32,10 +39,32 @@ fn main() -> ExitCode {
             }
         },
         args::Command::Info(a) => info::run(a),
+        args::Command::Sequence(a) => {
+            return report(sequence::run(a).map(|n| format!("wrote {n} frames to {}", a.output.display())))
+        }
+        args::Command::Simulate(a) => {
+            return report(simulate::run(a).map(|v| format!("wrote {} frames to {}", v.len(), a.output.display())))
+        }
+        args::Command::Validate(args::ValidateCommand::Tvi(a)) => return report(validate::tvi(a)),
+        args::Command::Validate(args::ValidateCommand::Curves(a)) => return report(validate::curves(a)),
     };
     if failed > 0 {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
+    }
+}
+
+/// Print a command's summary (stdout) or its error (stderr, exit 1; 2 for a usage error).
+fn report<T: std::fmt::Display>(result: anyhow::Result<T>) -> ExitCode {
+    match result {
+        Ok(summary) => {
+            println!("{}", summary.to_string().trim_end());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(if e.is::<map::Usage>() { 2 } else { 1 })
+        }
     }
 }

@@ -1,0 +1,181 @@
+//! Frame lists and frame outputs for the time-dependent commands: input files, folders and printf patterns
+//! (`frame.%04d.exr`); output image patterns or a video file.
+
+use crate::video::{is_video, VideoWriter};
+use anyhow::{bail, Context, Result};
+use eyeadapt_io::OutputFormat;
+use eyeadapt_model::display::Display;
+use eyeadapt_model::Frame;
+use std::path::{Path, PathBuf};
+
+/// A printf integer conversion in a file name: `%d`, `%4d`, `%04d`.
+pub struct Pattern {
+    prefix: String,
+    suffix: String,
+    width: usize,
+}
+
+impl Pattern {
+    fn parse(text: &str) -> Option<Self> {
+        let at = text.find('%')?;
+        let rest = &text[at + 1..];
+        let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+        let after = &rest[digits.len()..];
+        let suffix = after.strip_prefix('d')?;
+        if suffix.contains('%') {
+            return None;
+        }
+        Some(Self { prefix: text[..at].to_string(), suffix: suffix.to_string(), width: digits.parse().unwrap_or(0) })
+    }
+
+    fn format(&self, i: usize) -> String {
+        format!("{}{:0w$}{}", self.prefix, i, self.suffix, w = self.width)
+    }
+
+    /// The number in `name`, if it matches.
+    fn number(&self, name: &str) -> Option<usize> {
+        let middle = name.strip_prefix(&self.prefix)?.strip_suffix(&self.suffix)?;
+        (!middle.is_empty()
+            && middle.chars().all(|c| c.is_ascii_digit())
+            && (self.width == 0 || middle.len() >= self.width))
+            .then(|| middle.parse().ok())
+            .flatten()
+    }
+}
+
+/// Expand the inputs of a sequence: one folder (its files, sorted by name, hidden ones skipped), one printf
+/// pattern (the matching files, by number), or the files as given.
+pub fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    if let [one] = inputs {
+        if one.is_dir() {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(one)
+                .with_context(|| format!("{}: cannot list the folder", one.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file() && !p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.')))
+                .collect();
+            files.sort();
+            if files.is_empty() {
+                bail!("{}: the folder holds no files", one.display());
+            }
+            return Ok(files);
+        }
+        let name = one.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        if let Some(pattern) = Pattern::parse(&name) {
+            let dir = one.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let mut numbered: Vec<(usize, PathBuf)> = std::fs::read_dir(dir)
+                .with_context(|| format!("{}: cannot list the folder", dir.display()))?
+                .filter_map(|e| e.ok())
+                .filter_map(|e| pattern.number(&e.file_name().to_string_lossy()).map(|n| (n, e.path())))
+                .collect();
+            numbered.sort();
+            if numbered.is_empty() {
+                bail!("{}: no file matches the pattern", one.display());
+            }
+            return Ok(numbered.into_iter().map(|(_, p)| p).collect());
+        }
+    }
+    Ok(inputs.to_vec())
+}
+
+/// Where the frames of a sequence go.
+pub enum FrameSink {
+    /// One image per frame, named by a printf pattern.
+    Images {
+        /// Folder and pattern of the file names.
+        dir: PathBuf,
+        /// The file-name pattern.
+        pattern: Pattern,
+        /// Image type.
+        format: OutputFormat,
+    },
+    /// A video, started at the first frame (its size is known then).
+    Video {
+        /// The target file.
+        path: PathBuf,
+        /// Frames per second.
+        fps: f64,
+        /// 10-bit output.
+        ten_bit: bool,
+        /// The encoder, once started.
+        writer: Option<VideoWriter>,
+    },
+}
+
+impl FrameSink {
+    /// The sink for `output`: a video by its extension, else an image pattern (which must hold a `%d`).
+    pub fn new(output: &Path, fps: f64, depth: &str, quality: u8) -> Result<Self> {
+        if is_video(output) {
+            if depth == "16" {
+                bail!("video output is 8- or 10-bit (--depth 8 or 10)");
+            }
+            return Ok(Self::Video { path: output.to_owned(), fps, ten_bit: depth == "10", writer: None });
+        }
+        let name = output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let pattern = Pattern::parse(&name).with_context(|| {
+            format!("{}: give a video file (.mp4, .mkv) or an image pattern such as frame.%04d.png", output.display())
+        })?;
+        let format = OutputFormat::from_path(Path::new(&pattern.format(0)), depth == "16", quality)
+            .with_context(|| format!("{}: unknown image type (use .png .jpg .tif .exr)", output.display()))?;
+        if depth == "10" {
+            bail!("10-bit output is for video; PNG frames are 8- or 16-bit");
+        }
+        let dir = output.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned();
+        Ok(Self::Images { dir, pattern, format })
+    }
+
+    /// The path frame `index` would be written to (images only).
+    pub fn image_path(&self, index: usize) -> Option<PathBuf> {
+        match self {
+            Self::Images { dir, pattern, .. } => Some(dir.join(pattern.format(index))),
+            Self::Video { .. } => None,
+        }
+    }
+
+    /// Write frame `index` (display luminance, cd/m²).
+    pub fn write(&mut self, index: usize, frame: &Frame, display: &Display) -> Result<()> {
+        let (w, h) = (frame.width(), frame.height());
+        match self {
+            Self::Images { format: OutputFormat::Exr, .. } => {
+                eyeadapt_io::write_exr(&self.image_path(index).expect("images"), frame, Some(1.0))?
+            }
+            Self::Images { format: OutputFormat::Sdr(f), .. } => {
+                let f = *f;
+                let sdr: Vec<[f32; 3]> = frame.pixels().iter().map(|&p| display.to_sdr(p)).collect();
+                eyeadapt_io::write_sdr(&self.image_path(index).expect("images"), w, h, &sdr, f)?
+            }
+            Self::Video { path, fps, ten_bit, writer } => {
+                if writer.is_none() {
+                    *writer = Some(VideoWriter::start(path, w, h, *fps, *ten_bit)?);
+                }
+                let sdr: Vec<[f32; 3]> = frame.pixels().iter().map(|&p| display.to_sdr(p)).collect();
+                writer.as_mut().expect("started").push(w, h, &sdr)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Finish the output (closes the video).
+    pub fn finish(self) -> Result<()> {
+        match self {
+            Self::Video { writer: Some(w), .. } => w.finish(),
+            _ => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn printf_patterns() {
+        let p = Pattern::parse("frame.%04d.exr").unwrap();
+        assert_eq!(p.format(7), "frame.0007.exr");
+        assert_eq!(p.number("frame.0012.exr"), Some(12));
+        assert_eq!(p.number("frame.12.exr"), None);
+        assert_eq!(p.number("frame.0012.png"), None);
+        let q = Pattern::parse("f%d.png").unwrap();
+        assert_eq!((q.format(3).as_str(), q.number("f120.png")), ("f3.png", Some(120)));
+        assert!(Pattern::parse("plain.png").is_none() && Pattern::parse("a%s.png").is_none());
+    }
+}

@@ -1,0 +1,98 @@
+//! `eyeadapt sequence`: frames in, adapted frames out, streamed. A reader thread decodes the next frames while the
+//! adapter works and a writer thread encodes the last ones, with at most two frames queued on each side, so memory
+//! stays that of a few frames whatever the length of the sequence.
+
+use crate::args::{Before, SequenceArgs};
+use crate::frames::{expand, FrameSink};
+use crate::scene;
+use anyhow::{Context, Result};
+use eyeadapt_model::adapter::PreAdaptation;
+use eyeadapt_model::calibration;
+use eyeadapt_model::{Adapter, Frame};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::sync::mpsc::sync_channel;
+
+/// Run `sequence`; returns the number of frames written.
+pub fn run(args: &SequenceArgs) -> Result<usize> {
+    let files = expand(&args.input.inputs)?;
+    let op = args.model.operator();
+    op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
+    let mut sink = FrameSink::new(&args.output, args.fps, &args.depth, args.quality)
+        .map_err(|e| crate::map::Usage(format!("{e:#}")))?;
+    for (i, f) in files.iter().enumerate() {
+        if sink.image_path(i + 1).is_some_and(|o| o.canonicalize().ok() == f.canonicalize().ok()) {
+            return Err(crate::map::Usage(format!("{}: output would overwrite an input", f.display())).into());
+        }
+    }
+    // Calibration: resolved on the first frame, then kept, so a change of light stays a change of light.
+    let first = scene::load(&files[0], &args.input)?;
+    let scale = first.calibration.scale;
+    let filter = args.model.filter();
+    let mut adapter = Adapter::new(op, filter.as_ref(), args.time_course.course())?;
+    match &args.start_adapted_to {
+        Some(Before::Luminance(l)) => adapter.pre_adapt(PreAdaptation::Luminance(*l), args.pre_adaptation_time, 0.0)?,
+        Some(Before::File(path)) => {
+            let before = scene::load(path, &args.input)?;
+            adapter.pre_adapt(PreAdaptation::Scene(&before.frame), args.pre_adaptation_time, 0.0)?;
+        }
+        None => {}
+    }
+    let bar = if std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(files.len() as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} frames, {per_sec} [{elapsed_precise}, ETA {eta_precise}]",
+            )
+            .expect("valid template"),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let input = args.input.clone();
+    let display = op.display;
+    let written = std::thread::scope(|s| -> Result<usize> {
+        let (frames_tx, frames_rx) = sync_channel::<Result<Frame>>(2);
+        // `None` closes the output; a writer whose channel closes without it abandons a video (an error upstream).
+        let (out_tx, out_rx) = sync_channel::<Option<(usize, Frame)>>(2);
+        let files = &files;
+        s.spawn(move || {
+            for path in files {
+                let frame = eyeadapt_io::read(path, &input.read_options()).map_err(anyhow::Error::from).map(|img| {
+                    let mut f = img.frame;
+                    calibration::to_luminance(&mut f, scale);
+                    f
+                });
+                if frames_tx.send(frame).is_err() {
+                    return;
+                }
+            }
+        });
+        let writer = s.spawn(move || -> Result<usize> {
+            let mut n = 0;
+            for message in out_rx {
+                let Some((index, frame)) = message else {
+                    sink.finish()?;
+                    return Ok(n);
+                };
+                sink.write(index, &frame, &display)?;
+                n += 1;
+            }
+            anyhow::bail!("stopped after {n} frames")
+        });
+        for (i, frame) in frames_rx.into_iter().enumerate() {
+            let frame = frame?;
+            let t = i as f64 / args.fps;
+            let mapped = adapter.process(&frame, t).with_context(|| format!("{}", files[i].display()))?;
+            if out_tx.send(Some((i + 1, mapped.display))).is_err() {
+                break;
+            }
+            bar.inc(1);
+        }
+        let _ = out_tx.send(None);
+        writer.join().expect("the writer thread does not panic")
+    })?;
+    bar.finish_and_clear();
+    Ok(written)
+}

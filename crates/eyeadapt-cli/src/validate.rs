@@ -1,0 +1,178 @@
+//! `eyeadapt validate`: the paper's dark-adaptation experiment (section 6.1) and the time-course curves, as CSV and
+//! plots.
+
+use crate::args::ValidateArgs;
+use crate::plot::{self, Chart, Series};
+use anyhow::{Context, Result};
+use eyeadapt_model::filter::Exact;
+use eyeadapt_model::temporal::{Direction, System, TimeCourse, MAX_ENERGY};
+use eyeadapt_model::validation::{self, Branches, Detection, Tvi};
+use eyeadapt_model::StaticOperator;
+use plotters::style::RGBColor;
+use std::fmt::Write as _;
+
+const PAPER: RGBColor = RGBColor(200, 60, 40);
+const FITTED: RGBColor = RGBColor(30, 90, 200);
+const REFERENCE: RGBColor = RGBColor(90, 90, 90);
+
+fn operator(args: &ValidateArgs) -> StaticOperator {
+    let mut op = StaticOperator::default();
+    op.display.adaptation = args.display_adaptation;
+    op
+}
+
+/// The psychophysical shape the model is compared with: a cone branch falling to a plateau within about 7 minutes,
+/// the rod-cone break near 8 minutes and a rod branch falling 0.22 log10 units a minute to an absolute threshold
+/// about 3.2 log10 units below the plateau (Hecht, Haig and Chase 1937, the paper's Fig. 7; schematic, placed on the
+/// models' cone plateau).
+fn psychophysical(plateau: f64) -> Vec<(f64, f64)> {
+    (0..=400)
+        .map(|i| {
+            let m = f64::from(i) * 0.1;
+            let cone = plateau + 1.6 * (-m / 1.6).exp();
+            let floor = plateau - 3.2;
+            let d = (plateau - floor) - 0.22 * (m - 8.0);
+            let rod = floor + 0.15 * (d / 0.15).exp().ln_1p().max(d / 0.15);
+            (m, cone.min(rod))
+        })
+        .collect()
+}
+
+/// `validate tvi`: writes tvi.csv, tvi.svg and tvi.png; returns a summary for the terminal.
+pub fn tvi(args: &ValidateArgs) -> Result<String> {
+    let op = operator(args);
+    op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
+    let setup = Tvi::standard(&op);
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("{}: cannot create the folder", args.output.display()))?;
+    let runs: Vec<(&str, RGBColor, Vec<Detection>)> =
+        [("paper", PAPER, TimeCourse::Paper), ("fitted", FITTED, TimeCourse::Fitted)]
+            .into_iter()
+            .map(|(name, colour, course)| Ok((name, colour, validation::run(&setup, &op, &Exact, course)?)))
+            .collect::<Result<_>>()?;
+    let mut csv = String::from("model,target_cd_m2,seen_s\n");
+    for (name, _, detections) in &runs {
+        for d in detections {
+            let seen = d.seen.map(|s| format!("{s}")).unwrap_or_default();
+            writeln!(csv, "{name},{:.6e},{seen}", d.target).expect("write to a String");
+        }
+    }
+    plot::write(&args.output.join("tvi.csv"), csv.as_bytes())?;
+    let times = setup.times();
+    let mut series = Vec::new();
+    let mut summary = format!(
+        "{} targets, {:.0e} cd/m² background, after {} cd/m² white for {:.0} s; seen when the displayed difference >= {} cd/m² (1% of L_da)\n",
+        setup.targets.len(),
+        setup.background,
+        setup.white,
+        setup.white_duration,
+        setup.jnd
+    );
+    let mut plateau = None;
+    for (name, colour, detections) in &runs {
+        let curve: Vec<(f64, f64)> = validation::threshold_curve(detections, &times)
+            .into_iter()
+            .filter_map(|(t, v)| v.map(|v| (t / 60.0, v)))
+            .collect();
+        series.push(Series {
+            label: format!("model, {name} time course"),
+            points: curve,
+            color: *colour,
+            dashed: false,
+        });
+        match validation::branches(detections, &times) {
+            Some(Branches { break_s, plateau: p, final_threshold, rod_rate, last_seen_s }) => {
+                plateau = plateau.or(Some(p));
+                writeln!(
+                    summary,
+                    "{name}: rod-cone break at {:.1} min, cone plateau 10^{p:.2}, final 10^{final_threshold:.2} cd/m², rod branch {rod_rate:.2} log10/min, last target first seen at {:.1} min",
+                    break_s / 60.0,
+                    last_seen_s / 60.0
+                )
+                .expect("write to a String");
+            }
+            None => writeln!(summary, "{name}: no second (rod) branch").expect("write to a String"),
+        }
+    }
+    series.push(Series {
+        label: "psychophysical shape (Hecht, Haig & Chase 1937, schematic)".into(),
+        points: psychophysical(plateau.unwrap_or(-1.5)),
+        color: REFERENCE,
+        dashed: true,
+    });
+    let chart = Chart {
+        title: "Dark adaptation: dimmest target seen after a bright white (Ledda et al. 2004, Fig. 11)",
+        x_label: "minutes in the dark",
+        y_label: "log10 threshold luminance (cd/m²)",
+        x: 0.0..40.0,
+        y: -5.5..1.5,
+    };
+    plot::save(&args.output, "tvi", &chart, &series)?;
+    Ok(summary)
+}
+
+/// `validate curves`: f(t) of Eq. 14-15 for several pre-adaptation energies, both time courses.
+pub fn curves(args: &ValidateArgs) -> Result<String> {
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("{}: cannot create the folder", args.output.display()))?;
+    let energies = [100.0, 1000.0, MAX_ENERGY];
+    let shades = |e: f64| {
+        if e >= MAX_ENERGY {
+            0
+        } else if e >= 1000.0 {
+            70
+        } else {
+            140
+        }
+    };
+    let mut dark = Vec::new();
+    let mut light = Vec::new();
+    for (course, name, base) in [(TimeCourse::Paper, "paper", PAPER), (TimeCourse::Fitted, "fitted", FITTED)] {
+        for &e in &energies {
+            let lift = shades(e);
+            let colour =
+                RGBColor(base.0.saturating_add(lift / 2), base.1.saturating_add(lift), base.2.saturating_add(lift / 3));
+            for system in [System::Cone, System::Rod] {
+                let points = (0..=900).map(|i| {
+                    let t = f64::from(i) * 3.0;
+                    (t / 60.0, course.fraction(system, Direction::Dark, t, e, 4.0))
+                });
+                dark.push(Series {
+                    label: format!("{name}, {system:?}s, E = {e:.0}"),
+                    points: points.collect(),
+                    color: colour,
+                    dashed: system == System::Rod,
+                });
+            }
+        }
+        for system in [System::Cone, System::Rod] {
+            let points = (0..=400).map(|i| {
+                let t = f64::from(i) * 0.5;
+                (t, course.fraction(system, Direction::Light, t, 0.0, 4.0))
+            });
+            light.push(Series {
+                label: format!("{name}, {system:?}s"),
+                points: points.collect(),
+                color: base,
+                dashed: system == System::Rod,
+            });
+        }
+    }
+    let d = Chart {
+        title: "Dark adaptation f(t) (Eq. 14; fitted: share of log sigma, 4 log10 units)",
+        x_label: "minutes",
+        y_label: "f(t): share of the way still to go",
+        x: 0.0..45.0,
+        y: 0.0..1.05,
+    };
+    plot::save(&args.output, "curves_dark", &d, &dark)?;
+    let l = Chart {
+        title: "Light adaptation f(t) (Eq. 15)",
+        x_label: "seconds",
+        y_label: "f(t): share of the way still to go",
+        x: 0.0..200.0,
+        y: 0.0..1.05,
+    };
+    plot::save(&args.output, "curves_light", &l, &light)?;
+    Ok(format!("wrote curves_dark.svg/.png and curves_light.svg/.png in {}\n", args.output.display()))
+}
