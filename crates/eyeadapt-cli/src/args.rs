@@ -82,6 +82,14 @@ fn positive(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A list of times, s.
+#[derive(Clone, Debug)]
+pub struct Times(pub Vec<f64>);
+
+fn times(text: &str) -> Result<Times, String> {
+    crate::timing::parse_list(text).map(Times)
+}
+
 /// What the eye saw before: a file (calibrated by its own metadata) or a luminance in cd/m².
 #[derive(Clone, Debug)]
 pub enum Before {
@@ -151,8 +159,8 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "L")]
     pub scene_luminance: Option<f32>,
     /// Times after the change to render.
-    #[arg(long, value_name = "LIST", value_parser = crate::timing::parse_list, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
-    pub at: Vec<f64>,
+    #[arg(long, value_name = "LIST", value_parser = times, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
+    pub at: Times,
     /// Folder for the frames (created if missing), named in time order: 00_1s.png, 01_3s.png, ...
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
@@ -395,4 +403,26 @@ pub struct InfoArgs {
     /// Print JSON (one array of objects) instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_argument_definitions_are_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn every_subcommand_parses_its_documented_example() {
+        use clap::Parser;
+        for line in [
+            "eyeadapt map a.exr -o a.png",
+            "eyeadapt sequence frames/ -o out.mp4 --fps 30 --start-adapted-to 1000 --time-course fitted",
+            "eyeadapt simulate --before 1000 --scene a.exr --at 1s,1m -o dir",
+            "eyeadapt validate tvi -o dir",
+        ] {
+            super::Cli::try_parse_from(line.split_whitespace()).unwrap_or_else(|e| panic!("{line}: {e}"));
+        }
+    }
 }

@@ -86,7 +86,9 @@ pub fn png(svg: &str) -> Result<Vec<u8>> {
         .faces()
         .flat_map(|f| f.families.iter().map(|(name, _)| name.clone()))
         .find(|n| n == "DejaVu Sans")
-        .or_else(|| fonts.faces().flat_map(|f| f.families.iter().map(|(name, _)| name.clone())).find(|n| n.contains("Sans")));
+        .or_else(|| {
+            fonts.faces().flat_map(|f| f.families.iter().map(|(name, _)| name.clone())).find(|n| n.contains("Sans"))
+        });
     if let Some(family) = family {
         fonts.set_sans_serif_family(family);
     }

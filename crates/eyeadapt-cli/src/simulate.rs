@@ -39,7 +39,7 @@ fn adapter<'f>(
 pub fn run(args: &SimulateArgs) -> Result<Vec<PathBuf>> {
     let op = args.model.operator();
     op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
-    let mut times = args.at.clone();
+    let mut times = args.at.0.clone();
     times.sort_by(f64::total_cmp);
     times.dedup();
     if times.is_empty() {

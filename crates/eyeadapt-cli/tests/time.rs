@@ -1,0 +1,169 @@
+//! The time-dependent commands end to end: `sequence`, `simulate`, `validate`.
+
+mod common;
+
+use eyeadapt_model::Frame;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(common::bin()).args(args).output().expect("the binary runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The bundled example, downsampled 4x (80x109), in file units.
+fn small_example() -> Frame {
+    let ex = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/desk.exr");
+    common::downsample(&eyeadapt_io::read(&ex, &Default::default()).unwrap().frame, 4)
+}
+
+fn scaled(frame: &Frame, k: f32) -> Frame {
+    Frame::new(frame.width(), frame.height(), frame.pixels().iter().map(|p| p.map(|c| c * k)).collect()).unwrap()
+}
+
+fn mean_code(path: &Path) -> f64 {
+    let img = image::open(path).unwrap().to_rgb8();
+    img.as_raw().iter().map(|&v| f64::from(v)).sum::<f64>() / img.as_raw().len() as f64
+}
+
+#[test]
+fn lights_going_off_in_a_made_sequence() {
+    let dir = tempfile::tempdir().unwrap();
+    let (frames, out) = (dir.path().join("in"), dir.path().join("out"));
+    std::fs::create_dir_all(&frames).unwrap();
+    let room = small_example();
+    // Frames 1-3 lit, 4-12 with the light 1000x dimmer, one second apart.
+    for i in 1..=12 {
+        let k = if i <= 3 { 1.0 } else { 1e-3 };
+        eyeadapt_io::write_exr(&frames.join(format!("room.{i:04}.exr")), &scaled(&room, k), None).unwrap();
+    }
+    let pattern = frames.join("room.%04d.exr");
+    let msg =
+        ok(&["sequence", pattern.to_str().unwrap(), "-o", out.join("f.%04d.png").to_str().unwrap(), "--fps", "1"]);
+    assert!(msg.contains("12 frames"), "{msg}");
+    let means: Vec<f64> = (1..=12).map(|i| mean_code(&out.join(format!("f.{i:04}.png")))).collect();
+    assert!(means[3] < 0.3 * means[2], "the room goes dark at the switch: {means:?}");
+    for w in means[3..].windows(2) {
+        assert!(w[1] >= w[0] - 0.01, "and the eye recovers, never darker: {means:?}");
+    }
+    assert!(means[11] > 1.5 * means[3], "visibly so within 8 s: {means:?}");
+    // The same frames as a folder, into a video.
+    let video = out.join("room.mp4");
+    ok(&["sequence", frames.to_str().unwrap(), "-o", video.to_str().unwrap(), "--fps", "4", "--depth", "10"]);
+    let probe = Command::new("ffprobe")
+        .args(["-v", "error", "-show_entries", "stream=width,height,nb_frames,pix_fmt", "-of", "csv=p=0"])
+        .arg(&video)
+        .output()
+        .expect("ffprobe (Debian ffmpeg) is installed");
+    let info = String::from_utf8_lossy(&probe.stdout);
+    assert_eq!(
+        info.trim(),
+        format!("{},{},yuv420p10le,12", room.width() + room.width() % 2, room.height() + room.height() % 2)
+    );
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .starts_with(".eyeadapt")));
+}
+
+#[test]
+fn beachball_sequence_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = common::data_dir().join("sequences/beachball_singlepart");
+    let out = dir.path().join("b.%02d.jpg");
+    let msg = ok(&[
+        "sequence",
+        src.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--start-adapted-to",
+        "0.01",
+        "--time-course",
+        "fitted",
+    ]);
+    assert!(msg.contains("8 frames"), "{msg}");
+    for i in 1..=8 {
+        let img = image::open(dir.path().join(format!("b.{i:02}.jpg"))).unwrap();
+        assert_eq!((img.width(), img.height()), (2048, 1556), "the display window");
+    }
+}
+
+#[test]
+fn simulate_dark_and_light_adaptation_with_a_contact_sheet() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("room.exr");
+    eyeadapt_io::write_exr(&scene, &small_example(), None).unwrap();
+    let dark = dir.path().join("dark");
+    let sheet = dir.path().join("sheet.png");
+    let s = scene.to_str().unwrap();
+    ok(&[
+        "simulate",
+        "--before",
+        "1000",
+        "--scene",
+        s,
+        "--scene-luminance",
+        "0.05",
+        "-o",
+        dark.to_str().unwrap(),
+        "--contact-sheet",
+        sheet.to_str().unwrap(),
+    ]);
+    let mut names: Vec<String> =
+        std::fs::read_dir(&dark).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["00_1s.png", "01_3s.png", "02_6s.png", "03_12s.png", "04_1m.png", "05_2m.png", "06_4m.png", "07_16m.png"]
+    );
+    let means: Vec<f64> = names.iter().map(|n| mean_code(&dark.join(n))).collect();
+    assert!(means.windows(2).all(|w| w[1] >= w[0] - 0.01), "dark adaptation: visibility rises {means:?}");
+    assert!(means[7] > 3.0 * means[0], "{means:?}");
+    let sheet_img = image::open(&sheet).unwrap();
+    assert!(sheet_img.width() > 4 * 300 && sheet_img.height() > 2 * 300, "a 4x2 grid of 320 px frames");
+    // Light adaptation: dark before, a bright scene: over-exposed at first, settling.
+    let light = dir.path().join("light");
+    ok(&[
+        "simulate",
+        "--before",
+        "0.01",
+        "--scene",
+        s,
+        "--scene-luminance",
+        "500",
+        "--at",
+        "0.5s,3s,3m",
+        "-o",
+        light.to_str().unwrap(),
+    ]);
+    let first = mean_code(&light.join("00_0.5s.png"));
+    let last = mean_code(&light.join("02_3m.png"));
+    assert!(first > last + 20.0, "over-exposed at first: {first} vs {last}");
+}
+
+#[test]
+fn validate_writes_the_tvi_table_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let summary = ok(&["validate", "tvi", "-o", d]);
+    assert!(summary.contains("paper: rod-cone break") && summary.contains("fitted: rod-cone break"), "{summary}");
+    let csv = std::fs::read_to_string(dir.path().join("tvi.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("model,target_cd_m2,seen_s"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 80, "40 targets, two models");
+    assert!(rows.iter().all(|r| r.len() == 3 && (r[0] == "paper" || r[0] == "fitted")));
+    assert!(rows.iter().any(|r| r[2].is_empty()) && rows.iter().any(|r| r[2] == "0"), "unseen and at-once targets");
+    for f in ["tvi.svg", "tvi.png"] {
+        assert!(std::fs::metadata(dir.path().join(f)).unwrap().len() > 10_000, "{f}");
+    }
+    assert_eq!(image::open(dir.path().join("tvi.png")).unwrap().width(), 960);
+    ok(&["validate", "curves", "-o", d]);
+    assert!(dir.path().join("curves_dark.png").exists() && dir.path().join("curves_light.svg").exists());
+}
