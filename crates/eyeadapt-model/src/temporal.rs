@@ -105,12 +105,13 @@ pub fn paper_fraction(system: System, direction: Direction, t: f64, energy: f64)
 /// - Dark, cones: `f = exp(-t / tau_c)`, `tau_c` from 30 s (weak pre-adaptation) to 100 s (E at its cap): the cone
 ///   threshold falls within the first minutes and reaches its plateau by 7-10 min (Hecht, Haig and Chase 1937,
 ///   the paper's Fig. 7).
-/// - Dark, rods: nothing until a delay `t_d` (2 min after weak, 8 min after strong pre-adaptation: the rod-cone
-///   break comes earlier, or not at all, after weak light, Haig 1941 and the paper's Fig. 7); then `log10 sigma`
-///   falls at a constant [`Fitted::ROD_RATE`] (the straight rod branch of Hecht, Haig and Chase 1937, about 0.2
-///   log10 units a minute) and eases into `sigma_fin` over [`Fitted::ROD_EASE`] log10 units (a softplus), so the
-///   absolute threshold is reached 30-40 min after a strong bleach. Unlike an exponential, a constant rate keeps the
-///   branch's slope whatever the size of the change.
+/// - Dark, rods: nothing until a short delay `t_d` (none after weak, 1 min after strong pre-adaptation); then
+///   `log10 sigma` falls at a constant [`Fitted::ROD_RATE`] (the straight rod branch of Hecht, Haig and Chase 1937,
+///   about 0.2 log10 units a minute) and eases into `sigma_fin` over [`Fitted::ROD_EASE`] log10 units (a softplus).
+///   Rods recover from the start, hidden behind the cones until their threshold drops below the cone plateau: after
+///   a strong bleach that takes about 8 minutes (the rod-cone break at 7-12 min), after weak light less, or the
+///   break is absent (Haig 1941, the paper's Fig. 7). Unlike an exponential, a constant rate keeps the branch's slope
+///   whatever the size of the change; the absolute threshold is reached after about 25-30 min.
 /// - Light, cones: `f = 0.75 exp(-t / 2 s) + 0.25 exp(-t / 30 s)`, rods `0.5 exp(-t / 4 s) + 0.5 exp(-t / 40 s)`:
 ///   most of the change within seconds, complete after about 3 minutes (Baker 1949, the paper's Fig. 8).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -261,18 +262,18 @@ mod tests {
 
     #[test]
     fn fitted_rods_wait_for_the_break_longer_after_strong_light() {
-        let weak = fitted_fraction(System::Rod, Direction::Dark, 200.0, 100.0, 4.0);
-        let strong = fitted_fraction(System::Rod, Direction::Dark, 200.0, MAX_ENERGY, 4.0);
+        let weak = fitted_fraction(System::Rod, Direction::Dark, 30.0, 100.0, 4.0);
+        let strong = fitted_fraction(System::Rod, Direction::Dark, 30.0, MAX_ENERGY, 4.0);
         assert!(weak < 1.0 && strong == 1.0);
     }
 
     #[test]
     fn fitted_rod_branch_runs_at_its_rate() {
-        // Strong bleach, 4 log10 units to go: delay 480 s, then 0.2 log10/min. At 480 + 600 s, 2 units remain.
-        let f = fitted_fraction(System::Rod, Direction::Dark, 1080.0, MAX_ENERGY, 4.0);
+        // Strong bleach, 4 log10 units to go: delay 60 s, then 0.2 log10/min. At 60 + 600 s, 2 units remain.
+        let f = fitted_fraction(System::Rod, Direction::Dark, 660.0, MAX_ENERGY, 4.0);
         assert!((f * 4.0 - 2.0).abs() < 0.01, "{}", f * 4.0);
-        let slope = (fitted_fraction(System::Rod, Direction::Dark, 900.0, MAX_ENERGY, 4.0)
-            - fitted_fraction(System::Rod, Direction::Dark, 960.0, MAX_ENERGY, 4.0))
+        let slope = (fitted_fraction(System::Rod, Direction::Dark, 400.0, MAX_ENERGY, 4.0)
+            - fitted_fraction(System::Rod, Direction::Dark, 460.0, MAX_ENERGY, 4.0))
             * 4.0;
         assert!((slope - 0.2).abs() < 0.005, "log10 units per minute: {slope}");
         // Done (within 0.01 log10) by 40 min.

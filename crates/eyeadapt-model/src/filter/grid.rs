@@ -6,7 +6,7 @@
 //!
 //! Because Eq. (10)'s relative kernel depends only on `d = ln(I_p / I_s)` ([`BilateralKernel::range_weight_log`]),
 //! the range convolution uses the printed kernel itself, not a Gaussian stand-in. The range axis is sampled at
-//! `sigma_g / 4` (a coarser sampling showed blocky plateaus on smooth ceilings), space at `sigma_s / 2`, and the
+//! `sigma_g / 2` (a sampling coarser than `sigma_g` showed blocky plateaus on smooth ceilings), space at `sigma_s / 2`, and the
 //! widening by the two tent interpolations (variance 1/3 cell² per axis) is taken out of the blur widths.
 //! Error against [`super::Exact`] on real photographs: see the tests in `tests/fast_vs_exact.rs`.
 
@@ -24,7 +24,7 @@ const RANGE_TAP_CUTOFF: f32 = 1e-5;
 /// At most this many grid cells (8 bytes each) are allocated; a finer grid would be coarsened spatially to fit.
 const MAX_CELLS: usize = 1 << 26;
 
-/// The bilateral grid; the default samples space at `sigma_s / 2` and range at `sigma_g / 4`.
+/// The bilateral grid; the default samples space at `sigma_s / 2` and range at `sigma_g / 2`.
 #[derive(Clone, Copy, Debug)]
 pub struct BilateralGrid {
     /// Grid cells per `sigma_s` in x and y.
@@ -35,7 +35,7 @@ pub struct BilateralGrid {
 
 impl Default for BilateralGrid {
     fn default() -> Self {
-        Self { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 4.0 }
+        Self { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 2.0 }
     }
 }
 
@@ -44,7 +44,8 @@ impl Default for BilateralGrid {
 #[inline]
 fn cell(coord: f32, last: usize) -> (usize, f32) {
     let c = coord.max(0.0);
-    let i = (c.floor() as usize).min(last.saturating_sub(2));
+    // Truncation is floor for c >= 0 (and avoids a libm call).
+    let i = (c as usize).min(last.saturating_sub(2));
     (i, (c - i as f32).clamp(0.0, 1.0))
 }
 
@@ -55,12 +56,6 @@ struct Layout {
     cell_px: f32,
     cell_z: f32,
     z_min: f32,
-}
-
-impl Layout {
-    fn index(&self, gx: usize, gy: usize, gz: usize) -> usize {
-        (gy * self.gw + gx) * self.gz + gz
-    }
 }
 
 impl AdaptationFilter for BilateralGrid {
@@ -85,43 +80,100 @@ impl AdaptationFilter for BilateralGrid {
         }
         let layout = Layout { gw: extent(cell_px, w), gh: extent(cell_px, h), gz, cell_px, cell_z, z_min };
 
-        let mut grid = splat(luminance.values(), &ln, w, &layout);
+        let mut grid = splat(luminance.values(), &ln, w, h, &layout);
         blur_range(&mut grid, &layout, kernel);
         // Spatial Gaussian in cells, narrowed by the splat and slice tents (variance 1/6 cell² each).
         let sigma_cells = kernel.sigma_s / layout.cell_px;
         let sigma_blur = (sigma_cells * sigma_cells - 1.0 / 3.0).max(0.25).sqrt();
         blur_space(&mut grid, &layout, &gaussian_taps(sigma_blur));
 
-        let mut out = vec![0.0f32; w * h];
-        schedule::for_each_row(&mut out, w, |y, row| {
-            for (x, o) in row.iter_mut().enumerate() {
-                let i = y * w + x;
-                *o = slice(&grid, &layout, x, y, ln[i]).unwrap_or(luminance.values()[i]);
-            }
-        });
+        let out = slice(&grid, luminance.values(), &ln, w, &layout);
         Plane::new(w, h, out).expect("same size as the input")
     }
 }
 
-fn splat(values: &[f32], ln: &[f32], w: usize, l: &Layout) -> Vec<[f32; 2]> {
-    let mut grid = vec![[0.0f32; 2]; l.gw * l.gh * l.gz];
-    for (i, (&v, &z)) in values.iter().zip(ln).enumerate() {
-        let (x, y) = (i % w, i / w);
-        let (gx, tx) = cell(x as f32 / l.cell_px, l.gw);
-        let (gy, ty) = cell(y as f32 / l.cell_px, l.gh);
-        let (gz, tz) = cell((z - l.z_min) / l.cell_z, l.gz);
-        for (dy, wy) in [(0, 1.0 - ty), (1, ty)] {
-            for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
-                let base = l.index(gx + dx, gy + dy, gz);
-                let wxy = wx * wy;
-                for (dz, wz) in [(0, 1.0 - tz), (1, tz)] {
-                    let c = &mut grid[base + dz];
-                    let weight = wxy * wz;
-                    c[0] += weight * v;
-                    c[1] += weight;
-                }
+/// A grid row of `gw` columns of `gz` cells, with the range of cells each column uses.
+struct RowBuffer {
+    cells: Vec<[f32; 2]>,
+    /// Per column: first and one-past-last cell in use (empty when equal).
+    used: Vec<(usize, usize)>,
+}
+
+impl RowBuffer {
+    fn new(l: &Layout) -> Self {
+        Self { cells: vec![[0.0; 2]; l.gw * l.gz], used: vec![(usize::MAX, 0); l.gw] }
+    }
+
+    fn widen(&mut self, gx: usize, lo: usize, hi: usize) {
+        let u = &mut self.used[gx];
+        *u = (u.0.min(lo), u.1.max(hi));
+    }
+
+    fn clear(&mut self, gz: usize) {
+        for (gx, u) in self.used.iter_mut().enumerate() {
+            if u.0 < u.1 {
+                self.cells[gx * gz + u.0..gx * gz + u.1].iter_mut().for_each(|c| *c = [0.0; 2]);
             }
+            *u = (usize::MAX, 0);
         }
+    }
+}
+
+/// The grid row `gy` below each pixel row and the weight `ty` of the row above it, with the pixel rows grouped by
+/// `gy` (rows are monotone, so each group is a range).
+fn row_groups(h: usize, l: &Layout) -> (Vec<(usize, f32)>, Vec<std::ops::Range<usize>>) {
+    let rows: Vec<(usize, f32)> = (0..h).map(|y| cell(y as f32 / l.cell_px, l.gh)).collect();
+    let mut groups = vec![0..0; l.gh];
+    for (y, &(gy, _)) in rows.iter().enumerate() {
+        let g = &mut groups[gy];
+        *g = if g.start == g.end { y..y + 1 } else { g.start..y + 1 };
+    }
+    (rows, groups)
+}
+
+/// Trilinear splat of every pixel's `(w I, w)`, done separably: each pixel row is splatted along x and `ln I` into a
+/// row buffer, which is then added to the grid rows below and above it. Pixel rows are grouped by the grid row
+/// below them; groups of one parity write disjoint pairs of grid rows, so they run in parallel, and every cell
+/// receives its sums in the same order whatever the number of threads.
+fn splat(values: &[f32], ln: &[f32], w: usize, h: usize, l: &Layout) -> Vec<[f32; 2]> {
+    let mut grid = vec![[0.0f32; 2]; l.gw * l.gh * l.gz];
+    let row_len = l.gw * l.gz;
+    let (rows, groups) = row_groups(h, l);
+    let columns: Vec<(usize, f32)> = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
+    for parity in 0..2 {
+        let start = (parity * row_len).min(grid.len());
+        grid[start..].par_chunks_mut(2 * row_len).enumerate().for_each_init(
+            || RowBuffer::new(l),
+            |buf, (k, pair)| {
+                let gy = parity + 2 * k;
+                for y in groups.get(gy).cloned().unwrap_or(0..0) {
+                    for x in 0..w {
+                        let i = y * w + x;
+                        let ((gx, tx), (gz, tz)) = (columns[x], cell((ln[i] - l.z_min) / l.cell_z, l.gz));
+                        for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
+                            let base = (gx + dx) * l.gz + gz;
+                            buf.cells[base][0] += wx * (1.0 - tz) * values[i];
+                            buf.cells[base][1] += wx * (1.0 - tz);
+                            buf.cells[base + 1][0] += wx * tz * values[i];
+                            buf.cells[base + 1][1] += wx * tz;
+                            buf.widen(gx + dx, gz, gz + 2);
+                        }
+                    }
+                    let ty = rows[y].1;
+                    for (row, wy) in [(0, 1.0 - ty), (1, ty)] {
+                        let Some(dst) = pair.get_mut(row * row_len..(row + 1) * row_len) else { continue };
+                        for (gx, &(lo, hi)) in buf.used.iter().enumerate() {
+                            let span = gx * l.gz + lo.min(hi)..gx * l.gz + hi;
+                            for (d, s) in dst[span.clone()].iter_mut().zip(&buf.cells[span]) {
+                                d[0] += wy * s[0];
+                                d[1] += wy * s[1];
+                            }
+                        }
+                    }
+                    buf.clear(l.gz);
+                }
+            },
+        );
     }
     grid
 }
@@ -208,27 +260,51 @@ fn blur_space(grid: &mut [[f32; 2]], l: &Layout, taps: &[f32]) {
     });
 }
 
-/// Trilinear read of `sum(w I) / sum(w)` at pixel `(x, y)` with `ln I = z`; `None` where the grid holds no weight.
-#[inline]
-fn slice(grid: &[[f32; 2]], l: &Layout, x: usize, y: usize, z: f32) -> Option<f32> {
-    let (gx, tx) = cell(x as f32 / l.cell_px, l.gw);
-    let (gy, ty) = cell(y as f32 / l.cell_px, l.gh);
-    let (gz, tz) = cell((z - l.z_min) / l.cell_z, l.gz);
-    let mut acc = [0.0f32; 2];
-    for (dy, wy) in [(0, 1.0 - ty), (1, ty)] {
-        for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
-            let base = l.index(gx + dx, gy + dy, gz);
-            for (dz, wz) in [(0, 1.0 - tz), (1, tz)] {
-                let c = grid[base + dz];
-                let weight = wx * wy * wz;
-                acc[0] += weight * c[0];
-                acc[1] += weight * c[1];
+/// Trilinear read of `sum(w I) / sum(w)` at every pixel's `(x, y, ln I)`, done separably: for each pixel row the
+/// two grid rows around it are interpolated in y into a row buffer (only the cells its pixels need), which the
+/// pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its own value.
+fn slice(grid: &[[f32; 2]], values: &[f32], ln: &[f32], w: usize, l: &Layout) -> Vec<f32> {
+    let h = values.len() / w;
+    let row_len = l.gw * l.gz;
+    let (rows, _) = row_groups(h, l);
+    let columns: Vec<(usize, f32)> = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
+    let mut out = vec![0.0f32; w * h];
+    out.par_chunks_mut(w).enumerate().for_each_init(
+        || (RowBuffer::new(l), Vec::new()),
+        |(buf, zs), (y, out_row)| {
+            let (gy, ty) = rows[y];
+            zs.clear();
+            for x in 0..w {
+                let (gx, _) = columns[x];
+                let gz = cell((ln[y * w + x] - l.z_min) / l.cell_z, l.gz);
+                zs.push(gz);
+                buf.widen(gx, gz.0, gz.0 + 2);
+                buf.widen(gx + 1, gz.0, gz.0 + 2);
             }
-        }
-    }
-    (acc[1] > 1e-30).then(|| acc[0] / acc[1])
+            let (below, above) =
+                (&grid[gy * row_len..(gy + 1) * row_len], &grid[(gy + 1) * row_len..(gy + 2) * row_len]);
+            for (gx, &(lo, hi)) in buf.used.iter().enumerate() {
+                let span = gx * l.gz + lo.min(hi)..gx * l.gz + hi;
+                for ((d, a), b) in buf.cells[span.clone()].iter_mut().zip(&below[span.clone()]).zip(&above[span]) {
+                    *d = [(1.0 - ty) * a[0] + ty * b[0], (1.0 - ty) * a[1] + ty * b[1]];
+                }
+            }
+            for (x, o) in out_row.iter_mut().enumerate() {
+                let ((gx, tx), (gz, tz)) = (columns[x], zs[x]);
+                let mut acc = [0.0f32; 2];
+                for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
+                    let base = (gx + dx) * l.gz + gz;
+                    let (c0, c1) = (buf.cells[base], buf.cells[base + 1]);
+                    acc[0] += wx * ((1.0 - tz) * c0[0] + tz * c1[0]);
+                    acc[1] += wx * ((1.0 - tz) * c0[1] + tz * c1[1]);
+                }
+                *o = if acc[1] > 1e-30 { acc[0] / acc[1] } else { values[y * w + x] };
+            }
+            buf.clear(l.gz);
+        },
+    );
+    out
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,8 +331,8 @@ mod tests {
             let k = BilateralKernel { sigma_s, sigma_g_relative: 0.15 };
             let (e, g) = (Exact.filter(&p, &k), BilateralGrid::default().filter(&p, &k));
             let worst = e.values().iter().zip(g.values()).map(|(a, b)| (b / a - 1.0).abs()).fold(0.0, f32::max);
-            // Measured: max 0.16% at both sigmas.
-            assert!(worst < 2.5e-3, "sigma_s {sigma_s}: relative error {worst}");
+            // Measured: max 0.33% (sigma_g / 2 range cells).
+            assert!(worst < 5e-3, "sigma_s {sigma_s}: relative error {worst}");
         }
     }
 
