@@ -61,7 +61,7 @@ pub fn tvi(args: &ValidateArgs) -> Result<String> {
     let times = setup.times();
     let mut series = Vec::new();
     let mut summary = format!(
-        "{} targets, {:.0e} cd/m² background, after {} cd/m² white for {:.0} s; seen when the displayed difference >= {} cd/m² (1% of L_da)\n",
+        "{} targets, {:.0e} cd/m² background, after {} cd/m² white for {:.0} s; seen when the displayed difference >= {:.2} cd/m² (1% of L_da)\n",
         setup.targets.len(),
         setup.background,
         setup.white,

@@ -4,7 +4,8 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
-use eyeadapt_model::{Frame, StaticOperator};
+use eyeadapt_model::temporal::TimeCourse;
+use eyeadapt_model::{Adapter, Frame, StaticOperator};
 
 /// A scene with 16 stops of range: a window-like bright block, a smooth gradient and log-normal texture.
 fn scene(w: usize, h: usize) -> Frame {
@@ -27,8 +28,8 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("static_operator");
     g.sample_size(10);
     let cases: [(&str, usize, usize, &dyn AdaptationFilter); 3] = [
-        ("fast", 1024, 1024, &BilateralGrid { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 4.0 }),
-        ("fast", 4096, 4096, &BilateralGrid { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 4.0 }),
+        ("fast", 1024, 1024, &BilateralGrid::default()),
+        ("fast", 4096, 4096, &BilateralGrid::default()),
         ("exact", 256, 256, &Exact),
     ];
     for (name, w, h, filter) in cases {
@@ -36,6 +37,28 @@ fn bench(c: &mut Criterion) {
         g.throughput(Throughput::Elements((w * h) as u64));
         g.bench_with_input(BenchmarkId::new(name, format!("{w}x{h}")), &s, |b, s| {
             b.iter(|| op.map(s, filter).unwrap())
+        });
+    }
+    g.finish();
+
+    // One step of the time-dependent operator at 1080p, mid-way through dark adaptation (every pixel on a course).
+    let mut g = c.benchmark_group("adapter");
+    g.sample_size(10);
+    let (w, h) = (1920, 1080);
+    let lit = scene(w, h);
+    let dark = Frame::new(w, h, lit.pixels().iter().map(|p| p.map(|c| c * 1e-3)).collect()).unwrap();
+    let grid = BilateralGrid::default();
+    for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+        let mut adapter = Adapter::new(op, &grid, course).unwrap();
+        adapter.process(&lit, 0.0).unwrap();
+        adapter.process(&dark, 1.0).unwrap();
+        let mut t = 1.0;
+        g.throughput(Throughput::Elements((w * h) as u64));
+        g.bench_function(BenchmarkId::new(format!("{course:?}"), "1920x1080"), |b| {
+            b.iter(|| {
+                t += 1.0 / 30.0;
+                adapter.process(&dark, t).unwrap()
+            })
         });
     }
     g.finish();

@@ -315,6 +315,24 @@ mod tests {
     }
 
     #[test]
+    fn slow_continuous_change_has_no_jumps() {
+        // Light falling 1% a frame at 25 frames/s for 12 s (a sunset in fast motion): the output follows smoothly.
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+            let mut last: Option<f32> = None;
+            for i in 0..300 {
+                let l = 100.0 * 0.99f32.powi(i);
+                let y = luminance(&a.process(&grey(l), f64::from(i) / 25.0).unwrap().display);
+                if let Some(prev) = last {
+                    assert!(y <= prev * 1.0001, "{course:?}: never brighter while the light falls (frame {i})");
+                    assert!(y >= prev * 0.97, "{course:?}: no jump (frame {i}: {prev} -> {y})");
+                }
+                last = Some(y);
+            }
+        }
+    }
+
+    #[test]
     fn state_is_one_frame_whatever_the_length() {
         let mut a = Adapter::new(StaticOperator::default(), &Exact, TimeCourse::Fitted).unwrap();
         let s = grey(1.0);
