@@ -147,9 +147,9 @@ fn splat(values: &[f32], ln: &[f32], w: usize, h: usize, l: &Layout) -> Vec<[f32
             |buf, (k, pair)| {
                 let gy = parity + 2 * k;
                 for y in groups.get(gy).cloned().unwrap_or(0..0) {
-                    for x in 0..w {
+                    for (x, &(gx, tx)) in columns.iter().enumerate() {
                         let i = y * w + x;
-                        let ((gx, tx), (gz, tz)) = (columns[x], cell((ln[i] - l.z_min) / l.cell_z, l.gz));
+                        let (gz, tz) = cell((ln[i] - l.z_min) / l.cell_z, l.gz);
                         for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
                             let base = (gx + dx) * l.gz + gz;
                             buf.cells[base][0] += wx * (1.0 - tz) * values[i];
