@@ -24,12 +24,21 @@ impl AdaptationFilter for Exact {
             for (x, o) in row.iter_mut().enumerate() {
                 let (x0, x1) = (x.saturating_sub(r), (x + r + 1).min(w));
                 let i_s = values[y * w + x];
+                // Eq. (10) as exp(-q): pairs with q > 30 (weight < 1e-13, against the centre's 1) are skipped, which
+                // changes no f32 result and avoids the slow underflow path of exp.
+                let sigma_g = kernel.sigma_g_relative * i_s;
+                let inv = 1.0 / (2.0 * sigma_g * sigma_g);
                 let (mut sum, mut k) = (0.0f64, 0.0f64);
                 for py in y0..y1 {
                     let fy = f[py.abs_diff(y)];
                     for (px, &i_p) in values[py * w + x0..py * w + x1].iter().enumerate() {
+                        let d = i_p - i_s;
+                        let q = d * d * inv;
+                        if q > 30.0 {
+                            continue;
+                        }
                         // Eq. (8) numerator and Eq. (9) normaliser.
-                        let weight = fy * f[(x0 + px).abs_diff(x)] * kernel.range_weight(i_p, i_s);
+                        let weight = fy * f[(x0 + px).abs_diff(x)] * (-q).exp();
                         sum += f64::from(weight * i_p);
                         k += f64::from(weight);
                     }

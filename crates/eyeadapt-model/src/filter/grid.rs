@@ -8,15 +8,13 @@
 //! the range convolution uses the printed kernel itself, not a Gaussian stand-in. The range axis is sampled at
 //! `sigma_g / 2` (a sampling coarser than `sigma_g` showed blocky plateaus on smooth ceilings), space at `sigma_s / 2`, and the
 //! widening by the two tent interpolations (variance 1/3 cell² per axis) is taken out of the blur widths.
+//! Where the grid would cost more than the exact filter (small images, small `sigma_s`) the exact filter runs instead.
 //! Error against [`super::Exact`] on real photographs: see the tests in `tests/fast_vs_exact.rs`.
 
 use super::{AdaptationFilter, BilateralKernel, Exact};
 use crate::frame::Plane;
 use crate::schedule;
 use rayon::prelude::*;
-
-/// Below this spatial sigma (pixels) the exact filter is cheap (a 13×13 window at most) and is used instead.
-const MIN_GRID_SIGMA_S: f32 = 2.0;
 
 /// Range kernel taps are kept down to this weight relative to the centre.
 const RANGE_TAP_CUTOFF: f32 = 1e-5;
@@ -64,9 +62,6 @@ impl AdaptationFilter for BilateralGrid {
     }
 
     fn filter(&self, luminance: &Plane, kernel: &BilateralKernel) -> Plane {
-        if kernel.sigma_s < MIN_GRID_SIGMA_S {
-            return Exact.filter(luminance, kernel);
-        }
         let (w, h) = (luminance.width(), luminance.height());
         let ln: Vec<f32> = schedule::map(luminance.values(), |v| v.max(f32::MIN_POSITIVE).ln());
         let (z_min, z_max) = ln.iter().fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
@@ -79,6 +74,16 @@ impl AdaptationFilter for BilateralGrid {
             cell_px *= 1.25;
         }
         let layout = Layout { gw: extent(cell_px, w), gh: extent(cell_px, h), gz, cell_px, cell_z, z_min };
+        // Small images and small sigma_s: the grid can hold more cells than the image has pixels, and the exact
+        // filter (the reference itself) is then cheaper. Compare the multiply-adds of both.
+        let r = kernel.spatial_radius() as f64;
+        let exact_cost = (w * h) as f64 * (2.0 * r + 1.0).powi(2);
+        let range_taps = 2.2 / f64::from(cell_z);
+        let space_taps = 2.0 * (6.0 * f64::from(kernel.sigma_s / cell_px) + 1.0);
+        let grid_cost = (layout.gw * layout.gh * gz) as f64 * (range_taps + space_taps) + 16.0 * (w * h) as f64;
+        if exact_cost <= grid_cost {
+            return Exact.filter(luminance, kernel);
+        }
 
         let mut grid = splat(luminance.values(), &ln, w, h, &layout);
         blur_range(&mut grid, &layout, kernel);
