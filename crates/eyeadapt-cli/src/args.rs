@@ -225,9 +225,25 @@ pub struct InputArgs {
     /// OpenEXR: cover the display window (outside the data window is black) or the data window only.
     #[arg(long, value_enum, default_value_t = CropArg::Display)]
     pub crop: CropArg,
+    /// Largest image accepted, in samples (width x height x channels), checked against the header before anything
+    /// is allocated.
+    #[arg(long, value_name = "N", default_value_t = eyeadapt_io::DEFAULT_MAX_SAMPLES)]
+    pub max_pixels: u64,
 }
 
 impl InputArgs {
+    /// One file with this calibration and the defaults for the rest.
+    pub fn single(path: &std::path::Path, scale: Option<f32>, scene_luminance: Option<f32>) -> Self {
+        Self {
+            inputs: vec![path.to_owned()],
+            scale,
+            scene_luminance,
+            part: None,
+            crop: CropArg::Display,
+            max_pixels: eyeadapt_io::DEFAULT_MAX_SAMPLES,
+        }
+    }
+
     /// The user's calibration.
     pub fn calibration(&self) -> UserCalibration {
         match (self.scale, self.scene_luminance) {
@@ -245,7 +261,7 @@ impl InputArgs {
                 CropArg::Display => eyeadapt_io::Crop::Display,
                 CropArg::Data => eyeadapt_io::Crop::Data,
             },
-            limits: eyeadapt_io::Limits::default(),
+            limits: eyeadapt_io::Limits { max_samples: self.max_pixels },
         }
     }
 }

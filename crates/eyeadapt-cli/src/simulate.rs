@@ -10,13 +10,7 @@ use eyeadapt_model::{Adapter, StaticOperator};
 use std::path::{Path, PathBuf};
 
 fn scene_input(args: &SimulateArgs) -> InputArgs {
-    InputArgs {
-        inputs: vec![args.scene.clone()],
-        scale: args.scale,
-        scene_luminance: args.scene_luminance,
-        part: None,
-        crop: crate::args::CropArg::Display,
-    }
+    InputArgs::single(&args.scene, args.scale, args.scene_luminance)
 }
 
 /// A fresh adapter, pre-adapted as the arguments say.
@@ -48,13 +42,7 @@ pub fn run(args: &SimulateArgs) -> Result<Vec<PathBuf>> {
     let scene = scene::load(&args.scene, &scene_input(args))?;
     let before = match &args.before {
         Before::File(p) => {
-            let none = InputArgs {
-                inputs: vec![p.clone()],
-                scale: None,
-                scene_luminance: None,
-                part: None,
-                crop: crate::args::CropArg::Display,
-            };
+            let none = InputArgs::single(p, None, None);
             let b = scene::load(p, &none)?;
             if (b.frame.width(), b.frame.height()) != (scene.frame.width(), scene.frame.height()) {
                 bail!(

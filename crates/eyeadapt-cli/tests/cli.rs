@@ -232,3 +232,41 @@ fn regression_huge_rgbe_exponents_do_not_overflow() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(rgb8(&out).dimensions(), (256, 8));
 }
+
+#[test]
+fn header_sizes_over_the_limit_are_refused_before_allocating() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.png");
+    let ex = example();
+    let o = run(&["map", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--max-pixels", "1000"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("too large") && stderr(&o).contains("desk.exr"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_batch_killed_at_any_point_leaves_only_complete_outputs() {
+    let stills: Vec<String> = common::stills()
+        .into_iter()
+        .filter(|p| !common::is_luminance_chroma(&p.to_string_lossy()))
+        .take(12)
+        .map(|p| p.display().to_string())
+        .collect();
+    for delay_ms in [150u64, 400, 900] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut args = vec!["map".to_string(), "--out-dir".into(), dir.path().display().to_string()];
+        args.extend(stills.iter().cloned());
+        let mut child = Command::new(common::bin()).args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        child.kill().unwrap(); // SIGKILL: no clean-up code runs
+        child.wait().unwrap();
+        for e in std::fs::read_dir(dir.path()).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            if name.starts_with(".eyeadapt-") {
+                continue; // an unfinished temporary file, never under a target's name
+            }
+            image::open(&p).unwrap_or_else(|err| panic!("killed after {delay_ms} ms: {name} is not complete: {err}"));
+        }
+    }
+}
