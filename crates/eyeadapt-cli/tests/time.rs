@@ -4,15 +4,11 @@ mod common;
 
 use eyeadapt_model::Frame;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(common::bin()).args(args).output().expect("the binary runs")
-}
+use std::process::Command;
 
 fn ok(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    let o = common::run(args);
+    assert!(o.status.success(), "{args:?}: {}", common::stderr(&o));
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 

@@ -4,6 +4,7 @@
 
 use eyeadapt_model::Frame;
 use std::path::PathBuf;
+use std::process::{Command, Output};
 
 /// `../shared/data` beside the checkout (CI has it there too).
 pub fn data_dir() -> PathBuf {
@@ -53,4 +54,14 @@ pub fn codes(sdr: &[[f32; 3]]) -> Vec<u8> {
 /// Path of the built `eyeadapt` binary.
 pub fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_eyeadapt"))
+}
+
+/// Run the binary with `args`.
+pub fn run(args: &[&str]) -> Output {
+    Command::new(bin()).args(args).output().expect("the binary runs")
+}
+
+/// What the binary wrote on stderr.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
 }
