@@ -87,10 +87,9 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
     Ok(jobs)
 }
 
-/// Share of pixels whose largest channel reaches the top code of an 8-bit display.
+/// Share of pixels whose largest channel reaches the top code (255) of an 8-bit display.
 fn clipped_fraction(sdr: &[[f32; 3]]) -> f32 {
-    let top = (254.5f32 / 255.0).powf(2.4); // linear value of the last sRGB step, roughly
-    let top = top.min(0.995);
+    let top = eyeadapt_io::sdr::srgb_decode(254.5 / 255.0);
     sdr.iter().filter(|p| p[0].max(p[1]).max(p[2]) >= top).count() as f32 / sdr.len() as f32
 }
 

@@ -16,6 +16,16 @@ pub fn srgb_encode(v: f32) -> f32 {
     }
 }
 
+/// The inverse of [`srgb_encode`]: the linear value of an encoded one in [0, 1].
+#[inline]
+pub fn srgb_decode(e: f32) -> f32 {
+    if e <= 0.040_45 {
+        e / 12.92
+    } else {
+        ((e + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// An SDR file type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SdrFormat {
@@ -91,5 +101,8 @@ mod tests {
         assert!((srgb_encode(0.18) - 0.461_356).abs() < 1e-5);
         assert!((srgb_encode(0.002) - 0.02584).abs() < 1e-6);
         assert_eq!(srgb_encode(f32::NAN), 0.0);
+        for v in [0.0, 0.001, 0.18, 0.5, 1.0] {
+            assert!((srgb_decode(srgb_encode(v)) - v).abs() < 1e-5);
+        }
     }
 }
