@@ -21,7 +21,7 @@ if [ "$missing" = 1 ]; then
 fi
 cargo build --release -q --bin eyeadapt
 cargo build --release -q -p eyeadapt-model --example bandwidth
-BIN=$ROOT/target/release/eyeadapt
+BIN="$ROOT/target/release/eyeadapt --overwrite"
 mkdir -p "$WORK/frames"
 
 # Inputs: a real 1 MP photograph (StillLife.exr, 1240x846, ~21 stops), its 4x upscale (16.8 MP), and 1080p frames.

@@ -17,7 +17,7 @@ Examples:
   eyeadapt map scene.hdr -o scene.png --filter exact --save-adaptation adaptation.exr
   eyeadapt info photos/*.exr --json
 
-Exit codes: 0 all files done, 1 some files failed, 2 usage error.";
+Existing outputs are kept unless --overwrite is given; an output that would overwrite an input is always refused.\nExit codes: 0 all files done, 1 some files failed, 2 usage error (nothing written), 130 interrupted.";
 
 /// Show an HDR scene as a locally adapted human eye would see it (Ledda, Santos and Chalmers 2004).
 #[derive(Parser, Debug)]
@@ -32,6 +32,10 @@ pub struct Cli {
     /// Print what was done: calibration, filter, timings, clipped pixels.
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]
     pub verbose: u8,
+    /// Replace outputs that exist already (without it, nothing is written if any output exists). Inputs are never
+    /// overwritten.
+    #[arg(long, global = true)]
+    pub overwrite: bool,
 }
 
 /// The subcommands.

@@ -31,7 +31,7 @@ fn main() -> ExitCode {
         }
     }
     let failed = match &cli.command {
-        args::Command::Map(a) => match map::run(a, cli.verbose) {
+        args::Command::Map(a) => match map::run(a, cli.verbose, cli.overwrite) {
             Ok(n) => n,
             Err(e) => {
                 eprintln!("error: {e:#}");
@@ -40,13 +40,17 @@ fn main() -> ExitCode {
         },
         args::Command::Info(a) => info::run(a),
         args::Command::Sequence(a) => {
-            return report(sequence::run(a).map(|n| format!("wrote {n} frames to {}", a.output.display())))
+            return report(
+                sequence::run(a, cli.overwrite).map(|n| format!("wrote {n} frames to {}", a.output.display())),
+            )
         }
         args::Command::Simulate(a) => {
-            return report(simulate::run(a).map(|v| format!("wrote {} frames to {}", v.len(), a.output.display())))
+            return report(
+                simulate::run(a, cli.overwrite).map(|v| format!("wrote {} frames to {}", v.len(), a.output.display())),
+            )
         }
-        args::Command::Validate(args::ValidateCommand::Tvi(a)) => return report(validate::tvi(a)),
-        args::Command::Validate(args::ValidateCommand::Curves(a)) => return report(validate::curves(a)),
+        args::Command::Validate(args::ValidateCommand::Tvi(a)) => return report(validate::tvi(a, cli.overwrite)),
+        args::Command::Validate(args::ValidateCommand::Curves(a)) => return report(validate::curves(a, cli.overwrite)),
     };
     if failed > 0 {
         ExitCode::from(1)

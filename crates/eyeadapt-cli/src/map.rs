@@ -24,6 +24,26 @@ impl std::fmt::Display for Usage {
 
 impl std::error::Error for Usage {}
 
+/// Refuse, before anything is written, to replace outputs that exist unless `overwrite` is set.
+pub fn refuse_existing<'a>(
+    outputs: impl IntoIterator<Item = &'a Path>,
+    overwrite: bool,
+) -> std::result::Result<(), Usage> {
+    if overwrite {
+        return Ok(());
+    }
+    let existing: Vec<&Path> = outputs.into_iter().filter(|p| p.exists()).collect();
+    match existing.as_slice() {
+        [] => Ok(()),
+        [one] => Err(Usage(format!("{}: exists (give --overwrite to replace it)", one.display()))),
+        [first, rest @ ..] => Err(Usage(format!(
+            "{} and {} more outputs exist (give --overwrite to replace them)",
+            first.display(),
+            rest.len()
+        ))),
+    }
+}
+
 /// One input and where it goes.
 struct Job {
     input: PathBuf,
@@ -162,8 +182,9 @@ fn ms(d: std::time::Duration) -> f64 {
 }
 
 /// Run `map`; returns the number of files that failed, or a usage error.
-pub fn run(args: &MapArgs, verbose: u8) -> Result<usize> {
+pub fn run(args: &MapArgs, verbose: u8, overwrite: bool) -> Result<usize> {
     let jobs = plan(args)?;
+    refuse_existing(jobs.iter().map(|j| j.output.as_path()).chain(args.save_adaptation.as_deref()), overwrite)?;
     let op = args.model.operator();
     if let Err(e) = op.validate() {
         bail!(Usage(e.to_string()));

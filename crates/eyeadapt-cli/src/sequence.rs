@@ -14,7 +14,7 @@ use std::io::IsTerminal;
 use std::sync::mpsc::sync_channel;
 
 /// Run `sequence`; returns the number of frames written.
-pub fn run(args: &SequenceArgs) -> Result<usize> {
+pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
     let files = expand(&args.input.inputs)?;
     let op = args.model.operator();
     op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
@@ -25,6 +25,11 @@ pub fn run(args: &SequenceArgs) -> Result<usize> {
             return Err(crate::map::Usage(format!("{}: output would overwrite an input", f.display())).into());
         }
     }
+    let outputs: Vec<std::path::PathBuf> = match sink.image_path(1) {
+        Some(_) => (1..=files.len()).filter_map(|i| sink.image_path(i)).collect(),
+        None => vec![args.output.clone()],
+    };
+    crate::map::refuse_existing(outputs.iter().map(|p| p.as_path()), overwrite)?;
     // Calibration: resolved on the first frame, then kept, so a change of light stays a change of light.
     let first = scene::load(&files[0], &args.input)?;
     let scale = first.calibration.scale;

@@ -30,7 +30,7 @@ fn adapter<'f>(
 }
 
 /// Run `simulate`; returns the frames written.
-pub fn run(args: &SimulateArgs) -> Result<Vec<PathBuf>> {
+pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
     let op = args.model.operator();
     op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
     let mut times = args.at.0.clone();
@@ -39,6 +39,10 @@ pub fn run(args: &SimulateArgs) -> Result<Vec<PathBuf>> {
     if times.is_empty() {
         return Err(crate::map::Usage("--at needs at least one time".into()).into());
     }
+    let frame_paths: Vec<PathBuf> =
+        times.iter().enumerate().map(|(i, &t)| args.output.join(format!("{i:02}_{}.png", timing::label(t)))).collect();
+    let extra = [args.contact_sheet.as_deref(), args.video.as_deref()];
+    crate::map::refuse_existing(frame_paths.iter().map(|p| p.as_path()).chain(extra.into_iter().flatten()), overwrite)?;
     let scene = scene::load(&args.scene, &scene_input(args))?;
     let before = match &args.before {
         Before::File(p) => {
@@ -61,9 +65,8 @@ pub fn run(args: &SimulateArgs) -> Result<Vec<PathBuf>> {
         .with_context(|| format!("{}: cannot create the folder", args.output.display()))?;
     let mut a = adapter(args, op, filter.as_ref(), &before)?;
     let mut written = Vec::new();
-    for (i, &t) in times.iter().enumerate() {
+    for (&t, path) in times.iter().zip(frame_paths) {
         let frame = a.process(&scene.frame, t)?.display;
-        let path = args.output.join(format!("{i:02}_{}.png", timing::label(t)));
         let sdr: Vec<[f32; 3]> = frame.pixels().iter().map(|&p| op.display.to_sdr(p)).collect();
         eyeadapt_io::write_sdr(&path, frame.width(), frame.height(), &sdr, eyeadapt_io::SdrFormat::Png8)?;
         written.push(path);

@@ -39,10 +39,12 @@ fn psychophysical(plateau: f64) -> Vec<(f64, f64)> {
 }
 
 /// `validate tvi`: writes tvi.csv, tvi.svg and tvi.png; returns a summary for the terminal.
-pub fn tvi(args: &ValidateArgs) -> Result<String> {
+pub fn tvi(args: &ValidateArgs, overwrite: bool) -> Result<String> {
     let op = operator(args);
     op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
     let setup = Tvi::standard(&op);
+    let outputs = ["tvi.csv", "tvi.svg", "tvi.png"].map(|f| args.output.join(f));
+    crate::map::refuse_existing(outputs.iter().map(|p| p.as_path()), overwrite)?;
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("{}: cannot create the folder", args.output.display()))?;
     let runs: Vec<(&str, RGBColor, Vec<Detection>)> =
@@ -112,7 +114,10 @@ pub fn tvi(args: &ValidateArgs) -> Result<String> {
 }
 
 /// `validate curves`: f(t) of Eq. 14-15 for several pre-adaptation energies, both time courses.
-pub fn curves(args: &ValidateArgs) -> Result<String> {
+pub fn curves(args: &ValidateArgs, overwrite: bool) -> Result<String> {
+    let outputs =
+        ["curves_dark.svg", "curves_dark.png", "curves_light.svg", "curves_light.png"].map(|f| args.output.join(f));
+    crate::map::refuse_existing(outputs.iter().map(|p| p.as_path()), overwrite)?;
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("{}: cannot create the folder", args.output.display()))?;
     let energies = [100.0, 1000.0, MAX_ENERGY];

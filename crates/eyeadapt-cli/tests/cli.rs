@@ -264,3 +264,20 @@ fn a_batch_killed_at_any_point_leaves_only_complete_outputs() {
         }
     }
 }
+
+#[test]
+fn existing_outputs_are_kept_unless_overwrite_is_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.png");
+    std::fs::write(&out, b"precious").unwrap();
+    let ex = example();
+    let o = run(&["map", ex.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--overwrite"));
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+    let o = run(&["map", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--overwrite"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(rgb8(&out).dimensions(), (322, 437));
+    let o = run(&["--help"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("--overwrite"));
+}

@@ -51,7 +51,7 @@ fn every_edge_file_gives_an_output_or_a_clear_error() {
         let name = f.file_name().unwrap().to_string_lossy().to_string();
         for command in ["map", "info"] {
             let args: Vec<&std::ffi::OsStr> = match command {
-                "map" => vec!["map".as_ref(), f.as_os_str(), "-o".as_ref(), out.as_os_str()],
+                "map" => vec!["map".as_ref(), f.as_os_str(), "-o".as_ref(), out.as_os_str(), "--overwrite".as_ref()],
                 _ => vec!["info".as_ref(), f.as_os_str()],
             };
             let (code, err) = run_limited(&args);
