@@ -4,6 +4,7 @@
 mod args;
 mod frames;
 mod info;
+mod interrupt;
 mod map;
 mod plot;
 mod scene;
@@ -24,6 +25,7 @@ fn main() -> ExitCode {
             return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
         }
     };
+    interrupt::install();
     if let Some(n) = cli.threads {
         if n == 0 || rayon::ThreadPoolBuilder::new().num_threads(n).build_global().is_err() {
             eprintln!("error: --threads must be at least 1");
@@ -33,10 +35,7 @@ fn main() -> ExitCode {
     let failed = match &cli.command {
         args::Command::Map(a) => match map::run(a, cli.verbose, cli.overwrite) {
             Ok(n) => n,
-            Err(e) => {
-                eprintln!("error: {e:#}");
-                return ExitCode::from(if e.is::<map::Usage>() { 2 } else { 1 });
-            }
+            Err(e) => return failure(&e),
         },
         args::Command::Info(a) => info::run(a),
         args::Command::Sequence(a) => {
@@ -66,9 +65,16 @@ fn report<T: std::fmt::Display>(result: anyhow::Result<T>) -> ExitCode {
             println!("{}", summary.to_string().trim_end());
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(if e.is::<map::Usage>() { 2 } else { 1 })
-        }
+        Err(e) => failure(&e),
     }
+}
+
+/// Report an error: exit 2 for a usage error, 130 for an interruption, 1 otherwise.
+fn failure(e: &anyhow::Error) -> ExitCode {
+    if e.is::<interrupt::Interrupted>() {
+        eprintln!("{e}");
+        return ExitCode::from(interrupt::EXIT_CODE);
+    }
+    eprintln!("error: {e:#}");
+    ExitCode::from(if e.is::<map::Usage>() { 2 } else { 1 })
 }

@@ -201,7 +201,12 @@ pub fn run(args: &MapArgs, verbose: u8, overwrite: bool) -> Result<usize> {
         ProgressBar::hidden()
     };
     let mut failed = 0;
-    for job in &jobs {
+    for (done, job) in jobs.iter().enumerate() {
+        if crate::interrupt::requested() {
+            bar.finish_and_clear();
+            let msg = format!("{} of {} files written ({} failed)", done - failed, jobs.len(), failed);
+            return Err(crate::interrupt::Interrupted(msg).into());
+        }
         if let Err(e) = map_one(job, args, &op, filter.as_ref(), verbose, &bar) {
             failed += 1;
             bar.suspend(|| eprintln!("error: {e:#}"));

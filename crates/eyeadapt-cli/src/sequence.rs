@@ -87,6 +87,9 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
             anyhow::bail!("stopped after {n} frames")
         });
         for (i, frame) in frames_rx.into_iter().enumerate() {
+            if crate::interrupt::requested() {
+                break; // the frames so far are finished and kept (a shorter video)
+            }
             let frame = frame?;
             let t = i as f64 / args.fps;
             let mapped = adapter.process(&frame, t).with_context(|| format!("{}", files[i].display()))?;
@@ -99,5 +102,9 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
         writer.join().expect("the writer thread does not panic")
     })?;
     bar.finish_and_clear();
+    if crate::interrupt::requested() {
+        let msg = format!("{written} of {} frames written to {}", files.len(), args.output.display());
+        return Err(crate::interrupt::Interrupted(msg).into());
+    }
     Ok(written)
 }

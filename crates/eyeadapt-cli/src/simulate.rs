@@ -66,6 +66,9 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
     let mut a = adapter(args, op, filter.as_ref(), &before)?;
     let mut written = Vec::new();
     for (&t, path) in times.iter().zip(frame_paths) {
+        if crate::interrupt::requested() {
+            return Err(crate::interrupt::Interrupted(format!("{} frames written", written.len())).into());
+        }
         let frame = a.process(&scene.frame, t)?.display;
         let sdr: Vec<[f32; 3]> = frame.pixels().iter().map(|&p| op.display.to_sdr(p)).collect();
         eyeadapt_io::write_sdr(&path, frame.width(), frame.height(), &sdr, eyeadapt_io::SdrFormat::Png8)?;
@@ -80,6 +83,9 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
         let step = args.speedup / args.fps;
         let frames = (args.duration / step).floor() as usize + 1;
         for i in 0..frames {
+            if crate::interrupt::requested() {
+                break; // keep the time-lapse so far
+            }
             let t = i as f64 * step;
             sink.write(i, &a.process(&scene.frame, t)?.display, &op.display)?;
         }

@@ -281,3 +281,33 @@ fn existing_outputs_are_kept_unless_overwrite_is_given() {
     let o = run(&["--help"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("--overwrite"));
 }
+
+#[test]
+fn ctrl_c_stops_a_batch_after_the_current_file_and_says_what_was_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let stills: Vec<String> = common::stills()
+        .into_iter()
+        .filter(|p| !common::is_luminance_chroma(&p.to_string_lossy()))
+        .take(20)
+        .map(|p| p.display().to_string())
+        .collect();
+    let mut args = vec!["map".to_string(), "--out-dir".into(), dir.path().display().to_string()];
+    args.extend(stills);
+    let child = Command::new(common::bin()).args(&args).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let sent = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    let written = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter(|e| !e.as_ref().unwrap().file_name().to_string_lossy().starts_with('.'))
+        .count();
+    assert!(err.contains(&format!("interrupted: {written} of 20 files written")), "{err}");
+    assert!(written < 20, "stopped early: {written}");
+    for e in std::fs::read_dir(dir.path()).unwrap() {
+        let p = e.unwrap().path();
+        assert!(image::open(&p).is_ok(), "{} is complete", p.display());
+    }
+}
