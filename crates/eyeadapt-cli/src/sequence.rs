@@ -31,8 +31,7 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
     };
     crate::map::refuse_existing(outputs.iter().map(|p| p.as_path()), overwrite)?;
     // Calibration: resolved on the first frame, then kept, so a change of light stays a change of light.
-    let first = scene::load(&files[0], &args.input)?;
-    let scale = first.calibration.scale;
+    let scale = scene::load(&files[0], &args.input)?.calibration.scale;
     let filter = args.model.filter();
     let mut adapter = Adapter::new(op, filter.as_ref(), args.time_course.course())?;
     match &args.start_adapted_to {
