@@ -13,13 +13,15 @@ use crate::display::display_pixel;
 use crate::filter::AdaptationFilter;
 use crate::frame::Frame;
 use crate::local::{self, AdaptationMaps};
-use crate::mesopic::mesopic_factor;
 use crate::photoreceptor::Receptor;
 use crate::temporal::{Direction, System, TimeCourse, MAX_ENERGY};
 use crate::{colour, schedule, Mapped, ModelError, StaticOperator};
 
 /// A change of target `sigma` larger than this (as |ln ratio|, about 5%) starts a new course.
 pub const RETARGET_TOLERANCE: f32 = 0.05;
+
+/// `exp(∓RETARGET_TOLERANCE)`: the band of target ratios that only move `sigma_fin`.
+const RETARGET_BAND: (f32, f32) = (0.951_229_4, 1.051_271_1);
 
 /// One photoreceptor system's course at one pixel.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,14 +56,22 @@ impl Course {
             return self.sigma_fin;
         }
         let log_ratio = f64::from((self.sigma_in / self.sigma_fin).log10().abs());
-        let f = course.fraction(system, self.direction, t - f64::from(self.start), f64::from(self.energy), log_ratio);
+        let elapsed = t - f64::from(self.start);
+        if elapsed >= course.length(log_ratio) {
+            return self.sigma_fin;
+        }
+        let f = course.fraction(system, self.direction, elapsed, f64::from(self.energy), log_ratio);
         course.interpolate(self.sigma_in, self.sigma_fin, f)
     }
 
     /// Take the frame's target `sigma` at time `t`; returns `sigma_t`.
     fn update(&mut self, target: f32, t: f64, system: System, receptor: &Receptor, course: TimeCourse) -> f32 {
         let now = self.sigma_at(t, system, course);
-        if (target / self.anchor).ln().abs() <= RETARGET_TOLERANCE {
+        if now == self.sigma_fin {
+            self.sigma_in = now; // the course has ended: later frames skip the time-course arithmetic
+        }
+        let ratio = target / self.anchor;
+        if (RETARGET_BAND.0..=RETARGET_BAND.1).contains(&ratio) {
             self.sigma_fin = target;
             return self.sigma_at(t, system, course);
         }
@@ -168,15 +178,10 @@ impl<'f> Adapter<'f> {
         local::adaptation_maps(&photopic, &scotopic, &kernel, self.filter)
     }
 
-    /// Eq. (4) on the frame's adaptation maps: the fully adapted `[sigma_cone, sigma_rod]` of each pixel.
-    fn targets(&self, maps: &AdaptationMaps) -> Vec<[f32; 2]> {
-        let (cone, rod) = (self.operator.cone, self.operator.rod);
-        maps.cone
-            .values()
-            .iter()
-            .zip(maps.rod.values())
-            .map(|(&c, &r)| [cone.half_saturation(c), rod.half_saturation(r)])
-            .collect()
+    /// Eq. (4) and (11) on the frame's adaptation maps: the fully adapted `[sigma_cone, sigma_rod, mes]` of each
+    /// pixel, computed as the static operator does.
+    fn targets(&self, maps: &AdaptationMaps) -> Vec<[f32; 3]> {
+        maps.cone.values().iter().zip(maps.rod.values()).map(|(&c, &r)| self.operator.adapted(c, r)).collect()
     }
 
     /// The display frame for `scene` (linear Rec. 709, cd/m²) seen at time `t` (s), updating the state.
@@ -207,21 +212,13 @@ impl<'f> Adapter<'f> {
         let (op, course) = (self.operator, self.course);
         let sigma_disp = op.display.sigma();
         let mut out = vec![[0.0f32; 3]; w * h];
-        let cone_ia = maps.cone.values();
         schedule::for_each_row_pair(&mut out, &mut state.courses, w, |y, out_row, course_row| {
             for (x, (o, c)) in out_row.iter_mut().zip(course_row.iter_mut()).enumerate() {
                 let i = y * w + x;
                 let rgb = scene.pixels()[i];
                 let sigma_cone = c[0].update(targets[i][0], t, System::Cone, &op.cone, course);
                 let sigma_rod = c[1].update(targets[i][1], t, System::Rod, &op.rod, course);
-                *o = display_pixel(
-                    rgb,
-                    colour::scotopic(rgb),
-                    sigma_cone,
-                    sigma_rod,
-                    mesopic_factor(cone_ia[i]),
-                    sigma_disp,
-                );
+                *o = display_pixel(rgb, colour::scotopic(rgb), sigma_cone, sigma_rod, targets[i][2], sigma_disp);
             }
         });
         self.state = Some(state);
@@ -245,6 +242,12 @@ mod tests {
 
     fn luminance(f: &Frame) -> f32 {
         colour::photopic(f.pixels()[0])
+    }
+
+    #[test]
+    fn retarget_band_is_the_tolerance() {
+        assert!((RETARGET_BAND.0 - (-RETARGET_TOLERANCE).exp()).abs() < 1e-6);
+        assert!((RETARGET_BAND.1 - RETARGET_TOLERANCE.exp()).abs() < 1e-6);
     }
 
     #[test]

@@ -10,7 +10,13 @@ pub const LOG_MESOPIC_WIDTH: f32 = 2.6;
 /// (MODEL.md §5). `i_a` is the cones' adaptation luminance in cd/m²; 1 is all cones, 0 all rods.
 #[inline]
 pub fn mesopic_factor(i_a: f32) -> f32 {
-    let x = ((i_a.log10() - LOG_SCOTOPIC_LIMIT) / LOG_MESOPIC_WIDTH).clamp(0.0, 1.0);
+    mesopic_factor_log10(i_a.log10())
+}
+
+/// Eq. (11) from `log10 I_A`, for callers that have the logarithm already.
+#[inline]
+pub fn mesopic_factor_log10(log10_i_a: f32) -> f32 {
+    let x = ((log10_i_a - LOG_SCOTOPIC_LIMIT) / LOG_MESOPIC_WIDTH).clamp(0.0, 1.0);
     if x.is_nan() {
         return 0.0;
     }

@@ -9,7 +9,7 @@ use crate::display::{self, Display};
 use crate::filter::{AdaptationFilter, BilateralKernel};
 use crate::frame::Frame;
 use crate::local::{self, AdaptationMaps, SpatialSigma, SIGMA_G_RELATIVE};
-use crate::mesopic::mesopic_factor;
+use crate::mesopic::mesopic_factor_log10;
 use crate::photoreceptor::Receptor;
 use crate::{colour, schedule, ModelError};
 
@@ -80,6 +80,18 @@ impl StaticOperator {
         Ok(Mapped { display, adaptation })
     }
 
+    /// Eq. (4) and (11) at one pixel: `[sigma_cone, sigma_rod, mes]` for the adaptation luminances of cones and rods
+    /// (cd/m²). One logarithm per receptor serves both equations.
+    #[inline]
+    pub fn adapted(&self, ia_cone: f32, ia_rod: f32) -> [f32; 3] {
+        let (ln_cone, ln_rod) = (ia_cone.ln(), ia_rod.ln());
+        [
+            self.cone.half_saturation_ln(ln_cone),
+            self.rod.half_saturation_ln(ln_rod),
+            mesopic_factor_log10(ln_cone * std::f32::consts::LOG10_E),
+        ]
+    }
+
     /// Eq. (4), (5), (11), (12), (13) for every pixel, given the adaptation maps.
     pub fn respond(&self, scene: &Frame, adaptation: &AdaptationMaps) -> Frame {
         let sigma_disp = self.display.sigma();
@@ -90,15 +102,8 @@ impl StaticOperator {
             for (x, o) in row.iter_mut().enumerate() {
                 let i = y * w + x;
                 let rgb = scene.pixels()[i];
-                let (ia_cone, ia_rod) = (cone[i], rod[i]);
-                *o = display::display_pixel(
-                    rgb,
-                    colour::scotopic(rgb),
-                    self.cone.half_saturation(ia_cone),
-                    self.rod.half_saturation(ia_rod),
-                    mesopic_factor(ia_cone),
-                    sigma_disp,
-                );
+                let [sigma_cone, sigma_rod, mes] = self.adapted(cone[i], rod[i]);
+                *o = display::display_pixel(rgb, colour::scotopic(rgb), sigma_cone, sigma_rod, mes, sigma_disp);
             }
         });
         Frame::new(scene.width(), scene.height(), out).expect("same size as the scene")

@@ -37,6 +37,12 @@ impl Receptor {
         i_a.powf(self.alpha) * self.beta
     }
 
+    /// Eq. (4) from the natural log of `I_A`: `beta * exp(alpha ln I_A)`, for callers that have `ln I_A` already.
+    #[inline]
+    pub fn half_saturation_ln(&self, ln_i_a: f32) -> f32 {
+        (self.alpha * ln_i_a).exp() * self.beta
+    }
+
     /// The inverse of Eq. (4): the adaptation luminance (cd/m²) whose half-saturation is `sigma`.
     #[inline]
     pub fn adaptation_luminance(&self, sigma: f32) -> f32 {
@@ -88,6 +94,10 @@ mod tests {
         assert_eq!(Receptor::ROD.half_saturation(1.0), 2.0);
         // Display, Eq. 12 text: 40^0.69 * 5.83 = 74.3173 cd/m².
         assert!((Receptor::CONE.half_saturation(40.0) - 74.3173).abs() < 1e-2);
+        for i_a in [1e-5f32, 0.37, 40.0, 3e4] {
+            let (a, b) = (Receptor::CONE.half_saturation(i_a), Receptor::CONE.half_saturation_ln(i_a.ln()));
+            assert!((a / b - 1.0).abs() < 1e-5, "{i_a}: {a} vs {b}");
+        }
         let back = Receptor::ROD.adaptation_luminance(Receptor::ROD.half_saturation(0.37));
         assert!((back - 0.37).abs() < 1e-5);
     }
