@@ -240,12 +240,7 @@ fn header_sizes_over_the_limit_are_refused_before_allocating() {
 
 #[test]
 fn a_batch_killed_at_any_point_leaves_only_complete_outputs() {
-    let stills: Vec<String> = common::stills()
-        .into_iter()
-        .filter(|p| !common::is_luminance_chroma(&p.to_string_lossy()))
-        .take(12)
-        .map(|p| p.display().to_string())
-        .collect();
+    let stills = common::readable_stills(12);
     for delay_ms in [150u64, 400, 900] {
         let dir = tempfile::tempdir().unwrap();
         let mut args = vec!["map".to_string(), "--out-dir".into(), dir.path().display().to_string()];
@@ -285,12 +280,7 @@ fn existing_outputs_are_kept_unless_overwrite_is_given() {
 #[test]
 fn ctrl_c_stops_a_batch_after_the_current_file_and_says_what_was_written() {
     let dir = tempfile::tempdir().unwrap();
-    let stills: Vec<String> = common::stills()
-        .into_iter()
-        .filter(|p| !common::is_luminance_chroma(&p.to_string_lossy()))
-        .take(20)
-        .map(|p| p.display().to_string())
-        .collect();
+    let stills = common::readable_stills(20);
     let mut args = vec!["map".to_string(), "--out-dir".into(), dir.path().display().to_string()];
     args.extend(stills);
     let child = Command::new(common::bin()).args(&args).stderr(std::process::Stdio::piped()).spawn().unwrap();

@@ -25,6 +25,16 @@ pub fn stills() -> Vec<PathBuf> {
     v
 }
 
+/// The first `n` stills this version reads, as strings for a command line.
+pub fn readable_stills(n: usize) -> Vec<String> {
+    stills()
+        .into_iter()
+        .filter(|p| !is_luminance_chroma(&p.to_string_lossy()))
+        .take(n)
+        .map(|p| p.display().to_string())
+        .collect()
+}
+
 /// Luminance/chroma EXRs, which this version reports as not supported yet.
 pub fn is_luminance_chroma(name: &str) -> bool {
     ["CrissyField", "Flowers", "MtTamNorth", "StarField", "office_comp_b44.exr"].iter().any(|n| name.contains(n))
