@@ -140,14 +140,14 @@ impl FrameSink {
             }
             Self::Images { format: OutputFormat::Sdr(f), .. } => {
                 let f = *f;
-                let sdr: Vec<[f32; 3]> = frame.pixels().iter().map(|&p| display.to_sdr(p)).collect();
+                let sdr = display.frame_to_sdr(frame);
                 eyeadapt_io::write_sdr(&self.image_path(index).expect("images"), w, h, &sdr, f)?
             }
             Self::Video { path, fps, ten_bit, writer } => {
                 if writer.is_none() {
                     *writer = Some(VideoWriter::start(path, w, h, *fps, *ten_bit)?);
                 }
-                let sdr: Vec<[f32; 3]> = frame.pixels().iter().map(|&p| display.to_sdr(p)).collect();
+                let sdr = display.frame_to_sdr(frame);
                 writer.as_mut().expect("started").push(w, h, &sdr)?;
             }
         }

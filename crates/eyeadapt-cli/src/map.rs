@@ -134,7 +134,7 @@ fn map_one(
     let mut clipped = None;
     match job.format {
         OutputFormat::Sdr(f) => {
-            let sdr: Vec<[f32; 3]> = mapped.display.pixels().iter().map(|&p| op.display.to_sdr(p)).collect();
+            let sdr = op.display.frame_to_sdr(&mapped.display);
             clipped = Some(clipped_fraction(&sdr));
             eyeadapt_io::write_sdr(&job.output, w, h, &sdr, f)?;
         }

@@ -70,7 +70,7 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
             return Err(crate::interrupt::Interrupted(format!("{} frames written", written.len())).into());
         }
         let frame = a.process(&scene.frame, t)?.display;
-        let sdr: Vec<[f32; 3]> = frame.pixels().iter().map(|&p| op.display.to_sdr(p)).collect();
+        let sdr = op.display.frame_to_sdr(&frame);
         eyeadapt_io::write_sdr(&path, frame.width(), frame.height(), &sdr, eyeadapt_io::SdrFormat::Png8)?;
         written.push(path);
     }

@@ -3,7 +3,7 @@
 //! failed or interrupted run never leaves half a video under the target's name.
 
 use anyhow::{bail, Context, Result};
-use eyeadapt_io::sdr::srgb_encode;
+use eyeadapt_io::sdr::{quantize16, quantize8};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
@@ -83,11 +83,9 @@ impl VideoWriter {
         }
         self.buffer.clear();
         if self.ten_bit {
-            for v in sdr.iter().flatten() {
-                self.buffer.extend_from_slice(&((srgb_encode(*v) * 65535.0).round() as u16).to_le_bytes());
-            }
+            self.buffer.extend(quantize16(sdr).into_iter().flat_map(u16::to_le_bytes));
         } else {
-            self.buffer.extend(sdr.iter().flatten().map(|v| (srgb_encode(*v) * 255.0).round() as u8));
+            self.buffer.extend(quantize8(sdr));
         }
         let stdin = self.stdin.as_mut().context("ffmpeg input closed")?;
         if stdin.write_all(&self.buffer).is_err() {

@@ -28,7 +28,7 @@ fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
         eyeadapt_model::calibration::to_luminance(&mut scene, cal.scale);
         let run = |filter: &dyn eyeadapt_model::filter::AdaptationFilter| {
             let m = op.map(&scene, filter).unwrap();
-            common::codes(&m.display.pixels().iter().map(|&p| op.display.to_sdr(p)).collect::<Vec<_>>())
+            eyeadapt_io::sdr::quantize8(&op.display.frame_to_sdr(&m.display))
         };
         let (fast, exact) = (run(&BilateralGrid::default()), run(&Exact));
         let mut diff: Vec<u8> = fast.iter().zip(&exact).map(|(a, b)| a.abs_diff(*b)).collect();

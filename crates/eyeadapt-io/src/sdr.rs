@@ -39,11 +39,13 @@ pub enum SdrFormat {
     Tiff16,
 }
 
-fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
+/// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved.
+pub fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
     pixels.iter().flatten().map(|&v| (srgb_encode(v) * 255.0).round() as u8).collect()
 }
 
-fn quantize16(pixels: &[[f32; 3]]) -> Vec<u16> {
+/// 16-bit sRGB codes of display-relative linear pixels, channel-interleaved.
+pub fn quantize16(pixels: &[[f32; 3]]) -> Vec<u16> {
     pixels.iter().flatten().map(|&v| (srgb_encode(v) * 65535.0).round() as u16).collect()
 }
 

@@ -2,7 +2,7 @@
 //! (Ledda et al. 2004, section 4.4, Eq. 12-13; MODEL.md §6).
 
 use crate::photoreceptor::{relayed_luminance, Receptor};
-use crate::ModelError;
+use crate::{Frame, ModelError};
 
 /// Default display adaptation level `L_da` in cd/m²: the paper uses "a value between 30 and 50" (after Eq. 13).
 pub const DEFAULT_ADAPTATION: f32 = 40.0;
@@ -66,6 +66,11 @@ impl Display {
     /// `sigma_disp`: the cones' half-saturation of the display viewer, Eq. (4) at `L_da` (text after Eq. 13).
     pub fn sigma(&self) -> f32 {
         Receptor::CONE.half_saturation(self.adaptation)
+    }
+
+    /// [`Display::to_sdr`] for every pixel of a frame of display luminance.
+    pub fn frame_to_sdr(&self, frame: &Frame) -> Vec<[f32; 3]> {
+        frame.pixels().iter().map(|&p| self.to_sdr(p)).collect()
     }
 
     /// Display luminance (cd/m²) to a display-relative linear value in [0, 1] for an SDR encoder: divide by the

@@ -56,11 +56,6 @@ pub fn downsample(frame: &Frame, f: usize) -> Frame {
     Frame::new(w, h, out).unwrap()
 }
 
-/// 8-bit sRGB codes of display-relative linear pixels.
-pub fn codes(sdr: &[[f32; 3]]) -> Vec<u8> {
-    sdr.iter().flatten().map(|&v| (eyeadapt_io::sdr::srgb_encode(v) * 255.0).round() as u8).collect()
-}
-
 /// Path of the built `eyeadapt` binary.
 pub fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_eyeadapt"))
