@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
 use eyeadapt_model::temporal::TimeCourse;
-use eyeadapt_model::{Adapter, Frame, StaticOperator};
+use eyeadapt_model::{local, Adapter, Frame, StaticOperator};
 
 /// A scene with 16 stops of range: a window-like bright block, a smooth gradient and log-normal texture.
 fn scene(w: usize, h: usize) -> Frame {
@@ -21,6 +21,37 @@ fn scene(w: usize, h: usize) -> Frame {
         })
         .collect();
     Frame::new(w, h, pixels).unwrap()
+}
+
+/// The stages of the static operator on their own, at 1 MP (the exact filter at 256², it is O(N sigma_s²)).
+fn stages(c: &mut Criterion) {
+    let op = StaticOperator::default();
+    let mut g = c.benchmark_group("stage");
+    g.sample_size(10);
+    let (w, h) = (1024, 1024);
+    let s = scene(w, h);
+    g.throughput(Throughput::Elements((w * h) as u64));
+    g.bench_function("luminance/1024x1024", |b| b.iter(|| local::luminance_planes(&s)));
+    let (photopic, _) = local::luminance_planes(&s);
+    let kernel = op.kernel(w, h);
+    g.bench_function("filter_fast/1024x1024", |b| b.iter(|| BilateralGrid::default().filter(&photopic, &kernel)));
+    let mapped = op.map(&s, &BilateralGrid::default()).unwrap();
+    g.bench_function("response/1024x1024", |b| b.iter(|| op.respond(&s, &mapped.adaptation)));
+    g.bench_function("display_sdr8/1024x1024", |b| {
+        b.iter(|| op.display.frame_to_sdr(&mapped.display).iter().map(|p| p.map(srgb8)).collect::<Vec<_>>())
+    });
+    let small = scene(256, 256);
+    let (photopic, _) = local::luminance_planes(&small);
+    let kernel = op.kernel(256, 256);
+    g.throughput(Throughput::Elements(256 * 256));
+    g.bench_function("filter_exact/256x256", |b| b.iter(|| Exact.filter(&photopic, &kernel)));
+    g.finish();
+}
+
+/// sRGB encoding to 8 bits, as the PNG writer does it.
+fn srgb8(v: f32) -> u8 {
+    let e = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    (e.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 
 fn bench(c: &mut Criterion) {
@@ -67,6 +98,6 @@ fn bench(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default();
-    targets = bench
+    targets = stages, bench
 }
 criterion_main!(benches);

@@ -37,6 +37,7 @@ pub mod adapter;
 pub mod calibration;
 pub mod colour;
 pub mod display;
+pub mod fastmath;
 pub mod filter;
 mod frame;
 pub mod local;
