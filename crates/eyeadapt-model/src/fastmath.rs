@@ -93,8 +93,8 @@ mod tests {
             let worst = sweep(1e-6, 1e6, 9_973)
                 .map(|x| {
                     let exact = f64::from(x).powf(f64::from(p));
-                    let (p, l) = (f64::from(p).abs(), f64::from(x).ln().abs());
-                    let bound = p * (2.4e-7 + 1.2e-7 * l) + p * l * 1.2e-7 + 2e-7;
+                    let (pa, l) = (f64::from(p).abs(), f64::from(x).ln().abs());
+                    let bound = pa * (2.4e-7 + 1.2e-7 * l) + pa * l * 1.2e-7 + 2e-7;
                     (f64::from(powf(x, p)) / exact - 1.0).abs() / bound
                 })
                 .fold(0.0, f64::max);
