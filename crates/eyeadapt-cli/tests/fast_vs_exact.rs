@@ -1,7 +1,9 @@
 //! The fast filter (bilateral grid) against the exact one on real photographs, through the whole operator to
 //! 8-bit sRGB output. Exact costs O(N sigma_s²), so the photographs are box-downsampled to about 200 px first
-//! (sigma_s stays 2% of the larger side, as by default). Measured at about 320 px on every still (2026-12-13): max
-//! 1 step, p99 0 or 1, mean 0.007-0.019 steps.
+//! (sigma_s stays 2% of the larger side, as by default); the grid is kept even where it would hand over to the exact
+//! filter. Measured on every still (2026-12-13, grid at 1.5 cells per sigma_s, sigma_g / 2 along ln I): p99 0 or 1,
+//! max 2 (bottles_piccante), mean at most 0.058 steps; at 2 cells per sigma_s: max 2, mean at most 0.054; at 1 cell:
+//! max 3 (dikhololo_night), mean up to 0.092.
 
 mod common;
 
@@ -30,7 +32,8 @@ fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
             let m = op.map(&scene, filter).unwrap();
             eyeadapt_io::sdr::quantize8(&op.display.frame_to_sdr(&m.display))
         };
-        let (fast, exact) = (run(&BilateralGrid::default()), run(&Exact));
+        let grid = BilateralGrid { exact_when_cheaper: false, ..Default::default() };
+        let (fast, exact) = (run(&grid), run(&Exact));
         let mut diff: Vec<u8> = fast.iter().zip(&exact).map(|(a, b)| a.abs_diff(*b)).collect();
         let mean = diff.iter().map(|&d| f64::from(d)).sum::<f64>() / diff.len() as f64;
         diff.sort_unstable();

@@ -6,34 +6,39 @@
 //!
 //! Because Eq. (10)'s relative kernel depends only on `d = ln(I_p / I_s)` ([`BilateralKernel::range_weight_log`]),
 //! the range convolution uses the printed kernel itself, not a Gaussian stand-in. The range axis is sampled at
-//! `sigma_g / 2` (a sampling coarser than `sigma_g` showed blocky plateaus on smooth ceilings), space at `sigma_s / 2`, and the
+//! `sigma_g / 2` (a sampling coarser than `sigma_g` showed blocky plateaus on smooth ceilings), space at `sigma_s / 1.5` (the finest that keeps p99 within one 8-bit step and max within two on every still), and the
 //! widening by the two tent interpolations (variance 1/3 cell² per axis) is taken out of the blur widths.
 //! Where the grid would cost more than the exact filter (small images, small `sigma_s`) the exact filter runs instead.
 //! Error against [`super::Exact`] on real photographs: see the tests in `tests/fast_vs_exact.rs`.
 
 use super::{AdaptationFilter, BilateralKernel, Exact};
 use crate::frame::Plane;
-use crate::schedule;
+use crate::{fastmath, schedule};
 use rayon::prelude::*;
 
 /// Range kernel taps are kept down to this weight relative to the centre.
 const RANGE_TAP_CUTOFF: f32 = 1e-5;
 
+/// Default grid cells per `sigma_s` in x and y.
+pub const SPATIAL_SAMPLES_PER_SIGMA: f32 = 1.5;
+
 /// At most this many grid cells (8 bytes each) are allocated; a finer grid would be coarsened spatially to fit.
 const MAX_CELLS: usize = 1 << 26;
 
-/// The bilateral grid; the default samples space at `sigma_s / 2` and range at `sigma_g / 2`.
+/// The bilateral grid; the default samples space at `sigma_s / 1.5` and range at `sigma_g / 2`.
 #[derive(Clone, Copy, Debug)]
 pub struct BilateralGrid {
     /// Grid cells per `sigma_s` in x and y.
     pub spatial_samples_per_sigma: f32,
     /// Grid cells per `sigma_g` along `ln I`.
     pub range_samples_per_sigma: f32,
+    /// Run the exact filter instead where it costs less (tiny images, `sigma_s` of a pixel or two).
+    pub exact_when_cheaper: bool,
 }
 
 impl Default for BilateralGrid {
     fn default() -> Self {
-        Self { spatial_samples_per_sigma: 2.0, range_samples_per_sigma: 2.0 }
+        Self { spatial_samples_per_sigma: SPATIAL_SAMPLES_PER_SIGMA, range_samples_per_sigma: 2.0, exact_when_cheaper: true }
     }
 }
 
@@ -63,7 +68,7 @@ impl AdaptationFilter for BilateralGrid {
 
     fn filter(&self, luminance: &Plane, kernel: &BilateralKernel) -> Plane {
         let (w, h) = (luminance.width(), luminance.height());
-        let ln: Vec<f32> = schedule::map(luminance.values(), |v| v.max(f32::MIN_POSITIVE).ln());
+        let ln: Vec<f32> = schedule::map(luminance.values(), |v| fastmath::ln(v.max(f32::MIN_POSITIVE)));
         let (z_min, z_max) = ln.iter().fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
 
         let cell_z = kernel.sigma_g_relative / self.range_samples_per_sigma;
@@ -74,52 +79,90 @@ impl AdaptationFilter for BilateralGrid {
             cell_px *= 1.25;
         }
         let layout = Layout { gw: extent(cell_px, w), gh: extent(cell_px, h), gz, cell_px, cell_z, z_min };
-        // Small images and small sigma_s: the grid can hold more cells than the image has pixels, and the exact
-        // filter (the reference itself) is then cheaper. Compare the multiply-adds of both.
+        // Small images and small sigma_s: the exact filter (the reference itself) can be cheaper. Compare the
+        // multiply-adds of both: the grid's splat and slice cost about 40 per pixel, its blur runs over the bands of
+        // cells in use (taken as at most 64 cells per column).
         let r = kernel.spatial_radius() as f64;
         let exact_cost = (w * h) as f64 * (2.0 * r + 1.0).powi(2);
         let range_taps = 2.2 / f64::from(cell_z);
         let space_taps = 2.0 * (6.0 * f64::from(kernel.sigma_s / cell_px) + 1.0);
-        let grid_cost = (layout.gw * layout.gh * gz) as f64 * (range_taps + space_taps) + 16.0 * (w * h) as f64;
-        if exact_cost <= grid_cost {
+        let band = gz.min(64) as f64;
+        let grid_cost = (layout.gw * layout.gh) as f64 * band * (range_taps + space_taps) + 40.0 * (w * h) as f64;
+        if self.exact_when_cheaper && exact_cost <= grid_cost {
             return Exact.filter(luminance, kernel);
         }
 
-        let mut grid = splat(luminance.values(), &ln, w, h, &layout);
-        blur_range(&mut grid, &layout, kernel);
+        let (grid, occupied) = splat(luminance.values(), &ln, w, h, &layout);
         // Spatial Gaussian in cells, narrowed by the splat and slice tents (variance 1/6 cell² each).
         let sigma_cells = kernel.sigma_s / layout.cell_px;
         let sigma_blur = (sigma_cells * sigma_cells - 1.0 / 3.0).max(0.25).sqrt();
-        blur_space(&mut grid, &layout, &gaussian_taps(sigma_blur));
+        let grid = blur(grid, &occupied, &layout, kernel, &gaussian_taps(sigma_blur));
 
         let out = slice(&grid, luminance.values(), &ln, w, &layout);
         Plane::new(w, h, out).expect("same size as the input")
     }
 }
 
-/// A grid row of `gw` columns of `gz` cells, with the range of cells each column uses.
+/// One cell of the grid: the homogeneous pair `(sum w I, sum w)`.
+type Cell = [f32; 2];
+
+/// The run of cells `[lo, hi)` along `ln I` that one grid column uses (empty when `lo >= hi`). Cells outside a
+/// column's span are zero or never read, so every pass works on the spans only: a pixel's neighbourhood covers a few
+/// stops, the image many.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Span {
+    lo: usize,
+    hi: usize,
+}
+
+impl Span {
+    const EMPTY: Self = Self { lo: usize::MAX, hi: 0 };
+
+    fn hull(self, other: Self) -> Self {
+        Self { lo: self.lo.min(other.lo), hi: self.hi.max(other.hi) }
+    }
+
+    fn meet(self, other: Self) -> Self {
+        Self { lo: self.lo.max(other.lo), hi: self.hi.min(other.hi) }
+    }
+
+    fn cells(self) -> std::ops::Range<usize> {
+        if self.lo < self.hi {
+            self.lo..self.hi
+        } else {
+            0..0
+        }
+    }
+
+    /// The span grown by `below` cells down and `above` up, within `0..gz`.
+    fn widen(self, below: usize, above: usize, gz: usize) -> Self {
+        if self.lo < self.hi {
+            Self { lo: self.lo.saturating_sub(below), hi: (self.hi + above).min(gz) }
+        } else {
+            self
+        }
+    }
+}
+
+/// A grid row of `gw` columns of `gz` cells, with the span each column uses.
 struct RowBuffer {
-    cells: Vec<[f32; 2]>,
-    /// Per column: first and one-past-last cell in use (empty when equal).
-    used: Vec<(usize, usize)>,
+    cells: Vec<Cell>,
+    used: Vec<Span>,
 }
 
 impl RowBuffer {
     fn new(l: &Layout) -> Self {
-        Self { cells: vec![[0.0; 2]; l.gw * l.gz], used: vec![(usize::MAX, 0); l.gw] }
+        Self { cells: vec![[0.0; 2]; l.gw * l.gz], used: vec![Span::EMPTY; l.gw] }
     }
 
     fn widen(&mut self, gx: usize, lo: usize, hi: usize) {
-        let u = &mut self.used[gx];
-        *u = (u.0.min(lo), u.1.max(hi));
+        self.used[gx] = self.used[gx].hull(Span { lo, hi });
     }
 
     fn clear(&mut self, gz: usize) {
         for (gx, u) in self.used.iter_mut().enumerate() {
-            if u.0 < u.1 {
-                self.cells[gx * gz + u.0..gx * gz + u.1].iter_mut().for_each(|c| *c = [0.0; 2]);
-            }
-            *u = (usize::MAX, 0);
+            self.cells[gx * gz..][u.cells()].iter_mut().for_each(|c| *c = [0.0; 2]);
+            *u = Span::EMPTY;
         }
     }
 }
@@ -139,136 +182,191 @@ fn row_groups(h: usize, l: &Layout) -> (Vec<(usize, f32)>, Vec<std::ops::Range<u
 /// Trilinear splat of every pixel's `(w I, w)`, done separably: each pixel row is splatted along x and `ln I` into a
 /// row buffer, which is then added to the grid rows below and above it. Pixel rows are grouped by the grid row
 /// below them; groups of one parity write disjoint pairs of grid rows, so they run in parallel, and every cell
-/// receives its sums in the same order whatever the number of threads.
-fn splat(values: &[f32], ln: &[f32], w: usize, h: usize, l: &Layout) -> Vec<[f32; 2]> {
+/// receives its sums in the same order whatever the number of threads. Returns the grid and each column's span.
+fn splat(values: &[f32], ln: &[f32], w: usize, h: usize, l: &Layout) -> (Vec<Cell>, Vec<Span>) {
     let mut grid = vec![[0.0f32; 2]; l.gw * l.gh * l.gz];
+    let mut spans = vec![Span::EMPTY; l.gw * l.gh];
     let row_len = l.gw * l.gz;
     let (rows, groups) = row_groups(h, l);
     let columns: Vec<(usize, f32)> = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
     for parity in 0..2 {
         let start = (parity * row_len).min(grid.len());
-        grid[start..].par_chunks_mut(2 * row_len).enumerate().for_each_init(
-            || RowBuffer::new(l),
-            |buf, (k, pair)| {
-                let gy = parity + 2 * k;
-                for y in groups.get(gy).cloned().unwrap_or(0..0) {
-                    for (x, &(gx, tx)) in columns.iter().enumerate() {
-                        let i = y * w + x;
-                        let (gz, tz) = cell((ln[i] - l.z_min) / l.cell_z, l.gz);
-                        for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
-                            let base = (gx + dx) * l.gz + gz;
-                            buf.cells[base][0] += wx * (1.0 - tz) * values[i];
-                            buf.cells[base][1] += wx * (1.0 - tz);
-                            buf.cells[base + 1][0] += wx * tz * values[i];
-                            buf.cells[base + 1][1] += wx * tz;
-                            buf.widen(gx + dx, gz, gz + 2);
-                        }
-                    }
-                    let ty = rows[y].1;
-                    for (row, wy) in [(0, 1.0 - ty), (1, ty)] {
-                        let Some(dst) = pair.get_mut(row * row_len..(row + 1) * row_len) else { continue };
-                        for (gx, &(lo, hi)) in buf.used.iter().enumerate() {
-                            let span = gx * l.gz + lo.min(hi)..gx * l.gz + hi;
-                            for (d, s) in dst[span.clone()].iter_mut().zip(&buf.cells[span]) {
-                                d[0] += wy * s[0];
-                                d[1] += wy * s[1];
+        let span_start = (parity * l.gw).min(spans.len());
+        grid[start..]
+            .par_chunks_mut(2 * row_len)
+            .zip(spans[span_start..].par_chunks_mut(2 * l.gw))
+            .enumerate()
+            .for_each_init(
+                || RowBuffer::new(l),
+                |buf, (k, (pair, pair_spans))| {
+                    let gy = parity + 2 * k;
+                    for y in groups.get(gy).cloned().unwrap_or(0..0) {
+                        for (x, &(gx, tx)) in columns.iter().enumerate() {
+                            let i = y * w + x;
+                            let (gz, tz) = cell((ln[i] - l.z_min) / l.cell_z, l.gz);
+                            for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
+                                let base = (gx + dx) * l.gz + gz;
+                                buf.cells[base][0] += wx * (1.0 - tz) * values[i];
+                                buf.cells[base][1] += wx * (1.0 - tz);
+                                buf.cells[base + 1][0] += wx * tz * values[i];
+                                buf.cells[base + 1][1] += wx * tz;
+                                buf.widen(gx + dx, gz, gz + 2);
                             }
                         }
+                        let ty = rows[y].1;
+                        for (row, wy) in [(0, 1.0 - ty), (1, ty)] {
+                            let Some(dst) = pair.get_mut(row * row_len..(row + 1) * row_len) else { continue };
+                            for (gx, &used) in buf.used.iter().enumerate() {
+                                let span = &mut pair_spans[row * l.gw + gx];
+                                *span = span.hull(used);
+                                let at = gx * l.gz;
+                                for (d, s) in dst[at..][used.cells()].iter_mut().zip(&buf.cells[at..][used.cells()]) {
+                                    d[0] += wy * s[0];
+                                    d[1] += wy * s[1];
+                                }
+                            }
+                        }
+                        buf.clear(l.gz);
                     }
-                    buf.clear(l.gz);
-                }
-            },
-        );
+                },
+            );
     }
-    grid
+    (grid, spans)
 }
 
-/// Convolve every `ln I` line with the range kernel of Eq. (10): the cell at `z_s` gathers the cells at `z_p`
-/// with weight `g(z_p - z_s)`.
-fn blur_range(grid: &mut [[f32; 2]], l: &Layout, kernel: &BilateralKernel) {
+/// The two spatial axes of the grid.
+#[derive(Clone, Copy)]
+enum Axis {
+    X,
+    Y,
+}
+
+impl Axis {
+    /// The column `k` steps along this axis from column `(gx, gy)`'s line, as an index, if inside the grid.
+    fn position(self, gx: usize, gy: usize) -> usize {
+        match self {
+            Self::X => gx,
+            Self::Y => gy,
+        }
+    }
+
+    fn len(self, l: &Layout) -> usize {
+        match self {
+            Self::X => l.gw,
+            Self::Y => l.gh,
+        }
+    }
+
+    fn column(self, gx: usize, gy: usize, at: usize, l: &Layout) -> usize {
+        match self {
+            Self::X => gy * l.gw + at,
+            Self::Y => at * l.gw + gx,
+        }
+    }
+}
+
+/// For every column, the hull of the spans of the columns within `r` of it along `axis`.
+fn hull_along(spans: &[Span], l: &Layout, r: usize, axis: Axis) -> Vec<Span> {
+    (0..spans.len())
+        .map(|c| {
+            let (gx, gy) = (c % l.gw, c / l.gw);
+            let p = axis.position(gx, gy);
+            (p.saturating_sub(r)..=(p + r).min(axis.len(l) - 1))
+                .map(|k| spans[axis.column(gx, gy, k, l)])
+                .fold(Span::EMPTY, Span::hull)
+        })
+        .collect()
+}
+
+/// One pass of the separable spatial Gaussian along `axis`: `dst = taps * src` on the cells of `dst_spans`, reading
+/// `src` only inside `src_spans` (zero elsewhere: nothing is there).
+fn blur_axis(src: &[Cell], src_spans: &[Span], dst: &mut [Cell], dst_spans: &[Span], l: &Layout, taps: &[f32], axis: Axis) {
+    let r = taps.len() / 2;
+    dst.par_chunks_mut(l.gw * l.gz).enumerate().for_each(|(gy, row)| {
+        for gx in 0..l.gw {
+            let span = dst_spans[gy * l.gw + gx];
+            let out = &mut row[gx * l.gz..(gx + 1) * l.gz];
+            out[span.cells()].iter_mut().for_each(|c| *c = [0.0; 2]);
+            let p = axis.position(gx, gy);
+            for k in p.saturating_sub(r)..=(p + r).min(axis.len(l) - 1) {
+                let t = taps[k + r - p];
+                let from = axis.column(gx, gy, k, l);
+                let cells = span.meet(src_spans[from]).cells();
+                for (o, s) in out[cells.clone()].iter_mut().zip(&src[from * l.gz..][cells]) {
+                    o[0] += t * s[0];
+                    o[1] += t * s[1];
+                }
+            }
+        }
+    });
+}
+
+/// The range taps of Eq. (10) on the grid's `ln I` axis and how many reach below and above the centre.
+fn range_taps(l: &Layout, kernel: &BilateralKernel) -> (Vec<f32>, usize, usize) {
     // Undo the widening of the two tents along z (variance cell_z²/3) by evaluating the kernel slightly narrower.
     let sg = kernel.sigma_g_relative;
     let narrow = sg / (sg * sg - l.cell_z * l.cell_z / 3.0).max(sg * sg * 0.25).sqrt();
     let tap = |k: i64| kernel.range_weight_log(k as f32 * l.cell_z * narrow);
-    let reach =
-        |dir: i64| (1..).take_while(|&k| k < l.gz as i64 && tap(dir * k) > RANGE_TAP_CUTOFF).last().unwrap_or(0);
+    let reach = |dir: i64| {
+        (1..).take_while(|&k| k < l.gz as i64 && tap(dir * k) > RANGE_TAP_CUTOFF).last().unwrap_or(0) as usize
+    };
     let (below, above) = (reach(-1), reach(1));
-    let taps: Vec<f32> = (-below..=above).map(tap).collect();
-    grid.par_chunks_mut(l.gz).for_each_init(
-        || vec![[0.0f32; 2]; l.gz],
-        |line_copy, line| {
-            let Some(first) = line.iter().position(|c| c[1] > 0.0) else {
-                return;
-            };
-            let last = line.iter().rposition(|c| c[1] > 0.0).unwrap_or(first);
-            line_copy.copy_from_slice(line);
-            let n = l.gz as i64;
-            // Only cells within reach of an occupied one can become non-zero.
-            let lo = (first as i64 - above).max(0);
-            let hi = (last as i64 + below).min(n - 1);
-            for j in lo..=hi {
-                let (i0, i1) = ((j - below).max(first as i64), (j + above).min(last as i64));
-                let mut acc = [0.0f32; 2];
-                for i in i0..=i1 {
-                    let t = taps[(i - j + below) as usize];
-                    let c = line_copy[i as usize];
-                    acc[0] += t * c[0];
-                    acc[1] += t * c[1];
-                }
-                line[j as usize] = acc;
-            }
-        },
-    );
+    ((-(below as i64)..=above as i64).map(tap).collect(), below, above)
 }
+
+/// Convolve every `ln I` line with the range kernel of Eq. (10), output on `dst_spans`: the cell at `z_s` gathers
+/// the cells at `z_p` with weight `g(z_p - z_s)`, reading `src` inside `src_spans` only.
+fn blur_range(src: &[Cell], src_spans: &[Span], dst: &mut [Cell], dst_spans: &[Span], l: &Layout, range: &RangeTaps) {
+    let (taps, below, above) = range;
+    dst.par_chunks_mut(l.gz).enumerate().for_each(|(c, out)| {
+        let (have, line) = (src_spans[c], &src[c * l.gz..(c + 1) * l.gz]);
+        for j in dst_spans[c].cells() {
+            let cells = Span { lo: j.saturating_sub(*below), hi: j + above + 1 }.meet(have).cells();
+            let mut acc = [0.0f32; 2];
+            for (t, s) in taps[cells.start + below - j..].iter().zip(&line[cells]) {
+                acc[0] += t * s[0];
+                acc[1] += t * s[1];
+            }
+            out[j] = acc;
+        }
+    });
+}
+
+/// Range taps with their reach below and above the centre.
+type RangeTaps = (Vec<f32>, usize, usize);
 
 fn gaussian_taps(sigma: f32) -> Vec<f32> {
     let r = (3.0 * sigma).ceil() as i64;
     (-r..=r).map(|k| (-(k * k) as f32 / (2.0 * sigma * sigma)).exp()).collect()
 }
 
-/// Separable Gaussian over x, then y, of the whole grid (zero outside it: nothing is there).
-fn blur_space(grid: &mut [[f32; 2]], l: &Layout, taps: &[f32]) {
-    let r = (taps.len() / 2) as i64;
-    let row_len = l.gw * l.gz;
-    // Along x, within each grid row.
-    grid.par_chunks_mut(row_len).for_each_init(
-        || vec![[0.0f32; 2]; row_len],
-        |copy, row| {
-            copy.copy_from_slice(row);
-            for gx in 0..l.gw as i64 {
-                let out = &mut row[gx as usize * l.gz..(gx as usize + 1) * l.gz];
-                out.iter_mut().for_each(|c| *c = [0.0; 2]);
-                for k in (-r).max(-gx)..=r.min(l.gw as i64 - 1 - gx) {
-                    let t = taps[(k + r) as usize];
-                    let src = &copy[(gx + k) as usize * l.gz..(gx + k + 1) as usize * l.gz];
-                    for (o, s) in out.iter_mut().zip(src) {
-                        o[0] += t * s[0];
-                        o[1] += t * s[1];
-                    }
-                }
-            }
-        },
-    );
-    // Along y, row by row from an unchanged copy.
-    let src = grid.to_vec();
-    grid.par_chunks_mut(row_len).enumerate().for_each(|(gy, out)| {
-        out.iter_mut().for_each(|c| *c = [0.0; 2]);
-        let gy = gy as i64;
-        for k in (-r).max(-gy)..=r.min(l.gh as i64 - 1 - gy) {
-            let t = taps[(k + r) as usize];
-            let s = &src[(gy + k) as usize * row_len..(gy + k + 1) as usize * row_len];
-            for (o, s) in out.iter_mut().zip(s) {
-                o[0] += t * s[0];
-                o[1] += t * s[1];
-            }
-        }
-    });
+/// The blurred grid, computed only where the slice will read it. The slice reads exactly the cells the splat wrote
+/// (the occupancy `O`), so the range blur (last) is needed on `O`, reading `B = O` widened by the range reach; the
+/// y blur is needed on `B`, the x blur on the cells within `r` columns (along y) of `B`, and each pass can skip what
+/// its input holds no weight for. Spatial blur runs before the range blur (they commute: both are linear and
+/// separable, zero outside the grid).
+fn blur(grid: Vec<Cell>, occupied: &[Span], l: &Layout, kernel: &BilateralKernel, space: &[f32]) -> Vec<Cell> {
+    let range = range_taps(l, kernel);
+    let r = space.len() / 2;
+    let needed_by_range: Vec<Span> = occupied.iter().map(|s| s.widen(range.1, range.2, l.gz)).collect();
+    let x_input = hull_along(occupied, l, r, Axis::X);
+    let x_needed = hull_along(&needed_by_range, l, r, Axis::Y);
+    let x_spans: Vec<Span> = x_input.iter().zip(&x_needed).map(|(a, b)| a.meet(*b)).collect();
+    let y_input = hull_along(&x_spans, l, r, Axis::Y);
+    let y_spans: Vec<Span> = y_input.iter().zip(&needed_by_range).map(|(a, b)| a.meet(*b)).collect();
+
+    let mut splatted = grid;
+    let mut other = vec![[0.0f32; 2]; splatted.len()];
+    blur_axis(&splatted, occupied, &mut other, &x_spans, l, space, Axis::X);
+    blur_axis(&other, &x_spans, &mut splatted, &y_spans, l, space, Axis::Y);
+    blur_range(&splatted, &y_spans, &mut other, occupied, l, &range);
+    other
 }
 
 /// Trilinear read of `sum(w I) / sum(w)` at every pixel's `(x, y, ln I)`, done separably: for each pixel row the
 /// two grid rows around it are interpolated in y into a row buffer (only the cells its pixels need), which the
 /// pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its own value.
-fn slice(grid: &[[f32; 2]], values: &[f32], ln: &[f32], w: usize, l: &Layout) -> Vec<f32> {
+fn slice(grid: &[Cell], values: &[f32], ln: &[f32], w: usize, l: &Layout) -> Vec<f32> {
     let h = values.len() / w;
     let row_len = l.gw * l.gz;
     let (rows, _) = row_groups(h, l);
@@ -288,9 +386,10 @@ fn slice(grid: &[[f32; 2]], values: &[f32], ln: &[f32], w: usize, l: &Layout) ->
             }
             let (below, above) =
                 (&grid[gy * row_len..(gy + 1) * row_len], &grid[(gy + 1) * row_len..(gy + 2) * row_len]);
-            for (gx, &(lo, hi)) in buf.used.iter().enumerate() {
-                let span = gx * l.gz + lo.min(hi)..gx * l.gz + hi;
-                for ((d, a), b) in buf.cells[span.clone()].iter_mut().zip(&below[span.clone()]).zip(&above[span]) {
+            for (gx, &used) in buf.used.iter().enumerate() {
+                let at = gx * l.gz;
+                let cells = at + used.cells().start..at + used.cells().end;
+                for ((d, a), b) in buf.cells[cells.clone()].iter_mut().zip(&below[cells.clone()]).zip(&above[cells]) {
                     *d = [(1.0 - ty) * a[0] + ty * b[0], (1.0 - ty) * a[1] + ty * b[1]];
                 }
             }
