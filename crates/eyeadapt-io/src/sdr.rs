@@ -2,17 +2,21 @@
 //! JPEG and 16-bit TIFF.
 
 use crate::error::ErrorKind;
+use eyeadapt_model::{fastmath, schedule};
 use image::ImageEncoder;
 use std::io::{Seek, Write};
 
-/// The sRGB transfer function (IEC 61966-2-1) of a linear value in [0, 1].
+/// The sRGB transfer function (IEC 61966-2-1) of a linear value in [0, 1] (NaN and below 0 give 0, above 1 gives
+/// 1), with the fast power of [`fastmath`]: rounded to 8 or 16 bits, its codes are the exact function's but for
+/// values within f32 rounding of a code boundary, and then one code off (tested below).
 #[inline]
+#[allow(clippy::manual_clamp)] // max/min turn NaN into 0 without a branch, which clamp would keep
 pub fn srgb_encode(v: f32) -> f32 {
-    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    let v = v.max(0.0).min(1.0);
     if v <= 0.003_130_8 {
         12.92 * v
     } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
+        1.055 * fastmath::powf(v, 1.0 / 2.4) - 0.055
     }
 }
 
@@ -39,14 +43,31 @@ pub enum SdrFormat {
     Tiff16,
 }
 
+/// Pixels per parallel chunk of the quantisers.
+const CHUNK: usize = 16_384;
+
+/// sRGB codes with `top` as the largest, channel-interleaved, computed in parallel.
+fn quantize<T: Copy + Default + Send>(pixels: &[[f32; 3]], top: f32, code: fn(f32) -> T) -> Vec<T> {
+    let mut out = vec![T::default(); pixels.len() * 3];
+    schedule::for_each_row(&mut out, 3 * CHUNK, |k, codes| {
+        for (c, p) in codes.chunks_exact_mut(3).zip(&pixels[k * CHUNK..]) {
+            for (c, &v) in c.iter_mut().zip(p) {
+                // Adding 0.5 and truncating rounds: the encoded value is never negative.
+                *c = code(srgb_encode(v) * top + 0.5);
+            }
+        }
+    });
+    out
+}
+
 /// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved.
 pub fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
-    pixels.iter().flatten().map(|&v| (srgb_encode(v) * 255.0).round() as u8).collect()
+    quantize(pixels, 255.0, |v| v as u8)
 }
 
 /// 16-bit sRGB codes of display-relative linear pixels, channel-interleaved.
 pub fn quantize16(pixels: &[[f32; 3]]) -> Vec<u16> {
-    pixels.iter().flatten().map(|&v| (srgb_encode(v) * 65535.0).round() as u16).collect()
+    quantize(pixels, 65535.0, |v| v as u16)
 }
 
 fn image_error(e: image::ImageError) -> ErrorKind {
@@ -105,6 +126,33 @@ mod tests {
         assert_eq!(srgb_encode(f32::NAN), 0.0);
         for v in [0.0, 0.001, 0.18, 0.5, 1.0] {
             assert!((srgb_decode(srgb_encode(v)) - v).abs() < 1e-5);
+        }
+    }
+
+    /// The exact sRGB code, in f64 with the standard library's power.
+    fn exact_code(v: f32, top: f64) -> u32 {
+        let v = f64::from(v).clamp(0.0, 1.0);
+        let e = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+        (e * top).round() as u32
+    }
+
+    #[test]
+    fn fast_codes_match_the_exact_ones() {
+        let values: Vec<f32> = (0..=2_000_000).map(|k| k as f32 / 2e6).chain([-1.0, 2.0, f32::NAN]).collect();
+        let pixels: Vec<[f32; 3]> = values.iter().map(|&v| [v; 3]).collect();
+        // Measured: 10 of the 2,000,004 8-bit codes differ by one from the exact ones, 3,275 16-bit codes (f32
+        // arithmetic near a rounding boundary); none by more.
+        for (top, share, codes) in [
+            (255.0, 1e-5, quantize8(&pixels).iter().map(|&c| u32::from(c)).collect::<Vec<_>>()),
+            (65535.0, 5e-3, quantize16(&pixels).iter().map(|&c| u32::from(c)).collect()),
+        ] {
+            let mut differ = 0;
+            for (&v, c) in values.iter().zip(codes.chunks_exact(3)) {
+                let e = if v.is_nan() { 0 } else { exact_code(v, top) };
+                assert!(c[0].abs_diff(e) <= 1, "{v}: code {} vs exact {e}", c[0]);
+                differ += usize::from(c[0] != e);
+            }
+            assert!(differ as f64 <= share * values.len() as f64, "{differ} of {} codes differ at {top}", values.len());
         }
     }
 }

@@ -70,7 +70,7 @@ impl Display {
 
     /// [`Display::to_sdr`] for every pixel of a frame of display luminance.
     pub fn frame_to_sdr(&self, frame: &Frame) -> Vec<[f32; 3]> {
-        frame.pixels().iter().map(|&p| self.to_sdr(p)).collect()
+        crate::schedule::map(frame.pixels(), |&p| self.to_sdr(p))
     }
 
     /// Display luminance (cd/m²) to a display-relative linear value in [0, 1] for an SDR encoder: divide by the
@@ -103,7 +103,7 @@ pub fn shoulder(v: f32, k: f32) -> f32 {
     if v <= k {
         v
     } else {
-        k + (1.0 - k) * (1.0 - (v / k).powf(-k / (1.0 - k)))
+        k + (1.0 - k) * (1.0 - crate::fastmath::powf(v / k, -k / (1.0 - k)))
     }
 }
 

@@ -61,11 +61,15 @@ impl SpatialSigma {
 #[allow(clippy::manual_clamp)] // max/min turn NaN into the floor, which clamp would keep
 pub fn luminance_planes(scene: &Frame) -> (Plane, Plane) {
     let bound = |y: f32| y.max(LUMINANCE_FLOOR).min(MAX_SCENE_LUMINANCE);
-    let pair: Vec<[f32; 2]> =
-        schedule::map(scene.pixels(), |&rgb| [bound(colour::photopic(rgb)), bound(colour::scotopic(rgb))]);
     let (w, h) = (scene.width(), scene.height());
-    let plane = |k: usize| Plane::new(w, h, pair.iter().map(|p| p[k]).collect()).expect("frame size");
-    (plane(0), plane(1))
+    let (mut photopic, mut scotopic) = (vec![0.0f32; w * h], vec![0.0f32; w * h]);
+    schedule::for_each_row_pair(&mut photopic, &mut scotopic, w, |y, p, s| {
+        for ((p, s), &rgb) in p.iter_mut().zip(s.iter_mut()).zip(&scene.pixels()[y * w..]) {
+            (*p, *s) = (bound(colour::photopic(rgb)), bound(colour::scotopic(rgb)));
+        }
+    });
+    let plane = |v| Plane::new(w, h, v).expect("frame size");
+    (plane(photopic), plane(scotopic))
 }
 
 /// The adaptation luminance of cones and rods, cd/m².

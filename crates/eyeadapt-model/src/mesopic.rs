@@ -15,11 +15,9 @@ pub fn mesopic_factor(i_a: f32) -> f32 {
 
 /// Eq. (11) from `log10 I_A`, for callers that have the logarithm already.
 #[inline]
+#[allow(clippy::manual_clamp)] // max/min turn NaN into 0 without a branch, which clamp would keep
 pub fn mesopic_factor_log10(log10_i_a: f32) -> f32 {
-    let x = ((log10_i_a - LOG_SCOTOPIC_LIMIT) / LOG_MESOPIC_WIDTH).clamp(0.0, 1.0);
-    if x.is_nan() {
-        return 0.0;
-    }
+    let x = ((log10_i_a - LOG_SCOTOPIC_LIMIT) / LOG_MESOPIC_WIDTH).max(0.0).min(1.0);
     x * x * (3.0 - 2.0 * x)
 }
 

@@ -11,7 +11,7 @@ use crate::frame::Frame;
 use crate::local::{self, AdaptationMaps, SpatialSigma, SIGMA_G_RELATIVE};
 use crate::mesopic::mesopic_factor_log10;
 use crate::photoreceptor::Receptor;
-use crate::{colour, schedule, ModelError};
+use crate::{colour, fastmath, schedule, ModelError};
 
 /// The parameters of the static operator; `Default` is the paper's model with MODEL.md's decisions.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,10 +81,10 @@ impl StaticOperator {
     }
 
     /// Eq. (4) and (11) at one pixel: `[sigma_cone, sigma_rod, mes]` for the adaptation luminances of cones and rods
-    /// (cd/m²). One logarithm per receptor serves both equations.
+    /// (cd/m²). One logarithm per receptor serves both equations ([`fastmath`], errors stated there).
     #[inline]
     pub fn adapted(&self, ia_cone: f32, ia_rod: f32) -> [f32; 3] {
-        let (ln_cone, ln_rod) = (ia_cone.ln(), ia_rod.ln());
+        let (ln_cone, ln_rod) = (fastmath::ln(ia_cone), fastmath::ln(ia_rod));
         [
             self.cone.half_saturation_ln(ln_cone),
             self.rod.half_saturation_ln(ln_rod),
@@ -99,10 +99,10 @@ impl StaticOperator {
         let mut out = vec![[0.0f32; 3]; scene.pixels().len()];
         let w = scene.width();
         schedule::for_each_row(&mut out, w, |y, row| {
-            for (x, o) in row.iter_mut().enumerate() {
-                let i = y * w + x;
-                let rgb = scene.pixels()[i];
-                let [sigma_cone, sigma_rod, mes] = self.adapted(cone[i], rod[i]);
+            let at = y * w..(y + 1) * w;
+            let inputs = scene.pixels()[at.clone()].iter().zip(&cone[at.clone()]).zip(&rod[at]);
+            for (o, ((&rgb, &ia_cone), &ia_rod)) in row.iter_mut().zip(inputs) {
+                let [sigma_cone, sigma_rod, mes] = self.adapted(ia_cone, ia_rod);
                 *o = display::display_pixel(rgb, colour::scotopic(rgb), sigma_cone, sigma_rod, mes, sigma_disp);
             }
         });

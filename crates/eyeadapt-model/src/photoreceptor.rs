@@ -40,7 +40,7 @@ impl Receptor {
     /// Eq. (4) from the natural log of `I_A`: `beta * exp(alpha ln I_A)`, for callers that have `ln I_A` already.
     #[inline]
     pub fn half_saturation_ln(&self, ln_i_a: f32) -> f32 {
-        (self.alpha * ln_i_a).exp() * self.beta
+        crate::fastmath::exp(self.alpha * ln_i_a) * self.beta
     }
 
     /// The inverse of Eq. (4): the adaptation luminance (cd/m²) whose half-saturation is `sigma`.

@@ -11,19 +11,28 @@ pub fn for_each_row<T: Send>(out: &mut [T], width: usize, f: impl Fn(usize, &mut
     out.par_chunks_mut(width.max(1)).enumerate().for_each(|(y, row)| f(y, row));
 }
 
-/// Map every element of `input` to `out` in parallel (`out.len() == input.len()`).
-pub fn map_into<A: Sync, B: Send>(input: &[A], out: &mut [B], f: impl Fn(&A) -> B + Sync) {
-    const CHUNK: usize = 4096;
-    out.par_chunks_mut(CHUNK)
-        .zip(input.par_chunks(CHUNK))
-        .for_each(|(o, i)| o.iter_mut().zip(i).for_each(|(o, i)| *o = f(i)));
+/// Map every element of `input` to a new vector in parallel (written once, never zeroed first).
+pub fn map<A: Sync, B: Send>(input: &[A], f: impl Fn(&A) -> B + Sync) -> Vec<B> {
+    input.par_iter().with_min_len(4096).map(&f).collect()
 }
 
-/// Map every element of `input` to a new vector in parallel.
-pub fn map<A: Sync, B: Send + Default + Clone>(input: &[A], f: impl Fn(&A) -> B + Sync) -> Vec<B> {
-    let mut out = vec![B::default(); input.len()];
-    map_into(input, &mut out, f);
-    out
+/// Run `f(first_row, rows)` on bands of `width`-long rows of `out`, a few bands per thread, in parallel: for passes
+/// that keep a scratch buffer per band (made by `init`, reused for every row of the band).
+pub fn for_each_band<T: Send, S>(
+    out: &mut [T],
+    width: usize,
+    init: impl Fn() -> S + Sync,
+    f: impl Fn(&mut S, usize, &mut [T]) + Sync,
+) {
+    let w = width.max(1);
+    let rows = out.len() / w;
+    let band = rows.div_ceil(4 * rayon::current_num_threads()).max(1);
+    out.par_chunks_mut(band * w).enumerate().for_each(|(k, chunk)| {
+        let mut scratch = init();
+        for (j, row) in chunk.chunks_mut(w).enumerate() {
+            f(&mut scratch, k * band + j, row);
+        }
+    });
 }
 
 /// Run `f(row_index, row_a, row_b)` on every pair of `width`-long rows of `a` and `b` (same number of rows), in

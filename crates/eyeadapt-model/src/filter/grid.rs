@@ -38,7 +38,11 @@ pub struct BilateralGrid {
 
 impl Default for BilateralGrid {
     fn default() -> Self {
-        Self { spatial_samples_per_sigma: SPATIAL_SAMPLES_PER_SIGMA, range_samples_per_sigma: 2.0, exact_when_cheaper: true }
+        Self {
+            spatial_samples_per_sigma: SPATIAL_SAMPLES_PER_SIGMA,
+            range_samples_per_sigma: 2.0,
+            exact_when_cheaper: true,
+        }
     }
 }
 
@@ -58,7 +62,6 @@ struct Layout {
     gz: usize,
     cell_px: f32,
     cell_z: f32,
-    z_min: f32,
 }
 
 impl AdaptationFilter for BilateralGrid {
@@ -68,8 +71,13 @@ impl AdaptationFilter for BilateralGrid {
 
     fn filter(&self, luminance: &Plane, kernel: &BilateralKernel) -> Plane {
         let (w, h) = (luminance.width(), luminance.height());
-        let ln: Vec<f32> = schedule::map(luminance.values(), |v| fastmath::ln(v.max(f32::MIN_POSITIVE)));
-        let (z_min, z_max) = ln.iter().fold((f32::MAX, f32::MIN), |(a, b), &z| (a.min(z), b.max(z)));
+        let values = luminance.values();
+        let (lo, hi) = values
+            .par_iter()
+            .fold(|| (f32::MAX, f32::MIN_POSITIVE), |(a, b), &v| (a.min(v), b.max(v)))
+            .reduce(|| (f32::MAX, f32::MIN_POSITIVE), |(a, b), (c, d)| (a.min(c), b.max(d)));
+        let ln = |v: f32| fastmath::ln(v.max(f32::MIN_POSITIVE));
+        let (z_min, z_max) = (ln(lo), ln(hi).max(ln(lo)));
 
         let cell_z = kernel.sigma_g_relative / self.range_samples_per_sigma;
         let gz = ((z_max - z_min) / cell_z).floor() as usize + 2;
@@ -78,7 +86,7 @@ impl AdaptationFilter for BilateralGrid {
         while extent(cell_px, w) * extent(cell_px, h) * gz > MAX_CELLS {
             cell_px *= 1.25;
         }
-        let layout = Layout { gw: extent(cell_px, w), gh: extent(cell_px, h), gz, cell_px, cell_z, z_min };
+        let layout = Layout { gw: extent(cell_px, w), gh: extent(cell_px, h), gz, cell_px, cell_z };
         // Small images and small sigma_s: the exact filter (the reference itself) can be cheaper. Compare the
         // multiply-adds of both: the grid's splat and slice cost about 40 per pixel, its blur runs over the bands of
         // cells in use (taken as at most 64 cells per column).
@@ -92,13 +100,19 @@ impl AdaptationFilter for BilateralGrid {
             return Exact.filter(luminance, kernel);
         }
 
-        let (grid, occupied) = splat(luminance.values(), &ln, w, h, &layout);
+        // Each pixel's cell and weight along ln I, shared by the splat and the slice.
+        let zs: Vec<(u32, f32)> = schedule::map(values, |&v| {
+            let (gz, tz) = cell((ln(v) - z_min) / cell_z, gz);
+            (gz as u32, tz)
+        });
+        let (grid, occupied) = splat(values, &zs, w, h, &layout);
+        let splatted = Bands::dense(grid, occupied, layout.gz);
         // Spatial Gaussian in cells, narrowed by the splat and slice tents (variance 1/6 cell² each).
         let sigma_cells = kernel.sigma_s / layout.cell_px;
         let sigma_blur = (sigma_cells * sigma_cells - 1.0 / 3.0).max(0.25).sqrt();
-        let grid = blur(grid, &occupied, &layout, kernel, &gaussian_taps(sigma_blur));
+        let grid = blur(splatted, &layout, kernel, &gaussian_taps(sigma_blur));
 
-        let out = slice(&grid, luminance.values(), &ln, w, &layout);
+        let out = slice(&grid, values, &zs, w, &layout);
         Plane::new(w, h, out).expect("same size as the input")
     }
 }
@@ -155,10 +169,6 @@ impl RowBuffer {
         Self { cells: vec![[0.0; 2]; l.gw * l.gz], used: vec![Span::EMPTY; l.gw] }
     }
 
-    fn widen(&mut self, gx: usize, lo: usize, hi: usize) {
-        self.used[gx] = self.used[gx].hull(Span { lo, hi });
-    }
-
     fn clear(&mut self, gz: usize) {
         for (gx, u) in self.used.iter_mut().enumerate() {
             self.cells[gx * gz..][u.cells()].iter_mut().for_each(|c| *c = [0.0; 2]);
@@ -179,11 +189,42 @@ fn row_groups(h: usize, l: &Layout) -> (Vec<(usize, f32)>, Vec<std::ops::Range<u
     (rows, groups)
 }
 
+/// Splat one pixel row along x and `ln I` into the row buffer, marking the spans its pixels touch (runs of pixels
+/// share a column, so a span is widened once per run).
+fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[(u32, f32)], values: &[f32], gz_len: usize) {
+    let mut run = (usize::MAX, Span::EMPTY);
+    for ((&(gx, tx), &(gz, tz)), &v) in columns.iter().zip(zs).zip(values) {
+        let (gz, base) = (gz as usize, gx * gz_len + gz as usize);
+        let c = &mut buf.cells[base..base + gz_len + 2];
+        let (wx0, wx1) = (1.0 - tx, tx);
+        let (w00, w01, w10, w11) = (wx0 * (1.0 - tz), wx0 * tz, wx1 * (1.0 - tz), wx1 * tz);
+        c[0] = [c[0][0] + w00 * v, c[0][1] + w00];
+        c[1] = [c[1][0] + w01 * v, c[1][1] + w01];
+        c[gz_len] = [c[gz_len][0] + w10 * v, c[gz_len][1] + w10];
+        c[gz_len + 1] = [c[gz_len + 1][0] + w11 * v, c[gz_len + 1][1] + w11];
+        if gx != run.0 {
+            mark(&mut buf.used, run);
+            run = (gx, Span { lo: gz, hi: gz + 2 });
+        } else {
+            run.1 = Span { lo: run.1.lo.min(gz), hi: run.1.hi.max(gz + 2) };
+        }
+    }
+    mark(&mut buf.used, run);
+}
+
+/// Widen the spans of columns `gx` and `gx + 1` (a pixel's two corners along x) by `span`.
+fn mark(used: &mut [Span], (gx, span): (usize, Span)) {
+    if let Some(pair) = used.get_mut(gx..gx + 2) {
+        pair[0] = pair[0].hull(span);
+        pair[1] = pair[1].hull(span);
+    }
+}
+
 /// Trilinear splat of every pixel's `(w I, w)`, done separably: each pixel row is splatted along x and `ln I` into a
 /// row buffer, which is then added to the grid rows below and above it. Pixel rows are grouped by the grid row
 /// below them; groups of one parity write disjoint pairs of grid rows, so they run in parallel, and every cell
 /// receives its sums in the same order whatever the number of threads. Returns the grid and each column's span.
-fn splat(values: &[f32], ln: &[f32], w: usize, h: usize, l: &Layout) -> (Vec<Cell>, Vec<Span>) {
+fn splat(values: &[f32], zs: &[(u32, f32)], w: usize, h: usize, l: &Layout) -> (Vec<Cell>, Vec<Span>) {
     let mut grid = vec![[0.0f32; 2]; l.gw * l.gh * l.gz];
     let mut spans = vec![Span::EMPTY; l.gw * l.gh];
     let row_len = l.gw * l.gz;
@@ -201,18 +242,8 @@ fn splat(values: &[f32], ln: &[f32], w: usize, h: usize, l: &Layout) -> (Vec<Cel
                 |buf, (k, (pair, pair_spans))| {
                     let gy = parity + 2 * k;
                     for y in groups.get(gy).cloned().unwrap_or(0..0) {
-                        for (x, &(gx, tx)) in columns.iter().enumerate() {
-                            let i = y * w + x;
-                            let (gz, tz) = cell((ln[i] - l.z_min) / l.cell_z, l.gz);
-                            for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
-                                let base = (gx + dx) * l.gz + gz;
-                                buf.cells[base][0] += wx * (1.0 - tz) * values[i];
-                                buf.cells[base][1] += wx * (1.0 - tz);
-                                buf.cells[base + 1][0] += wx * tz * values[i];
-                                buf.cells[base + 1][1] += wx * tz;
-                                buf.widen(gx + dx, gz, gz + 2);
-                            }
-                        }
+                        let row = y * w..(y + 1) * w;
+                        splat_row(buf, &columns, &zs[row.clone()], &values[row], l.gz);
                         let ty = rows[y].1;
                         for (row, wy) in [(0, 1.0 - ty), (1, ty)] {
                             let Some(dst) = pair.get_mut(row * row_len..(row + 1) * row_len) else { continue };
@@ -232,6 +263,64 @@ fn splat(values: &[f32], ln: &[f32], w: usize, h: usize, l: &Layout) -> (Vec<Cel
             );
     }
     (grid, spans)
+}
+
+/// Grid columns stored by their spans only: column `c` holds the cells `spans[c]`, at `start[c]` in `cells`.
+struct Bands {
+    spans: Vec<Span>,
+    start: Vec<usize>,
+    cells: Vec<Cell>,
+}
+
+impl Bands {
+    /// Room for the cells of `spans`, zeroed.
+    fn new(spans: Vec<Span>) -> Self {
+        let mut start = Vec::with_capacity(spans.len());
+        let mut total = 0;
+        for s in &spans {
+            start.push(total);
+            total += s.cells().len();
+        }
+        Self { spans, start, cells: vec![[0.0; 2]; total] }
+    }
+
+    /// The dense grid of the splat, column `c` at `c * gz`, as bands.
+    fn dense(cells: Vec<Cell>, spans: Vec<Span>, gz: usize) -> Self {
+        let start = spans.iter().enumerate().map(|(c, s)| c * gz + s.cells().start).collect();
+        Self { spans, start, cells }
+    }
+
+    /// The cells of column `c` within `span` (a part of its own span).
+    fn cells(&self, c: usize, span: Span) -> &[Cell] {
+        let (own, cells) = (self.spans[c], span.cells());
+        if cells.is_empty() {
+            return &[];
+        }
+        let at = self.start[c] + cells.start - own.lo;
+        &self.cells[at..at + cells.len()]
+    }
+
+    /// Cell `z` of column `c`, zero outside its span.
+    fn at_or_zero(&self, c: usize, z: usize) -> Cell {
+        let s = self.spans[c];
+        if (s.lo..s.hi).contains(&z) {
+            self.cells[self.start[c] + z - s.lo]
+        } else {
+            [0.0; 2]
+        }
+    }
+}
+
+/// Each column's share of a [`Bands`] buffer, for writing columns in parallel.
+fn columns_mut<'a>(bands: &'a mut Bands) -> Vec<&'a mut [Cell]> {
+    let mut rest: &'a mut [Cell] = &mut bands.cells;
+    let mut out = Vec::with_capacity(bands.spans.len());
+    for s in &bands.spans {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(s.cells().len());
+        out.push(head);
+        rest = tail;
+    }
+    out
 }
 
 /// The two spatial axes of the grid.
@@ -278,31 +367,34 @@ fn hull_along(spans: &[Span], l: &Layout, r: usize, axis: Axis) -> Vec<Span> {
         .collect()
 }
 
-/// One pass of the separable spatial Gaussian along `axis`: `dst = taps * src` on the cells of `dst_spans`, reading
-/// `src` only inside `src_spans` (zero elsewhere: nothing is there).
-fn blur_axis(src: &[Cell], src_spans: &[Span], dst: &mut [Cell], dst_spans: &[Span], l: &Layout, taps: &[f32], axis: Axis) {
+/// One pass of the separable spatial Gaussian along `axis`: `taps * src` on the cells of `spans`, reading `src`
+/// only inside its own spans (zero elsewhere: nothing is there).
+fn blur_axis(src: &Bands, spans: Vec<Span>, l: &Layout, taps: &[f32], axis: Axis) -> Bands {
     let r = taps.len() / 2;
-    dst.par_chunks_mut(l.gw * l.gz).enumerate().for_each(|(gy, row)| {
-        for gx in 0..l.gw {
-            let span = dst_spans[gy * l.gw + gx];
-            let out = &mut row[gx * l.gz..(gx + 1) * l.gz];
-            out[span.cells()].iter_mut().for_each(|c| *c = [0.0; 2]);
-            let p = axis.position(gx, gy);
-            for k in p.saturating_sub(r)..=(p + r).min(axis.len(l) - 1) {
-                let t = taps[k + r - p];
-                let from = axis.column(gx, gy, k, l);
-                let cells = span.meet(src_spans[from]).cells();
-                for (o, s) in out[cells.clone()].iter_mut().zip(&src[from * l.gz..][cells]) {
-                    o[0] += t * s[0];
-                    o[1] += t * s[1];
-                }
+    let mut dst = Bands::new(spans);
+    let dst_spans = dst.spans.clone();
+    columns_mut(&mut dst).into_par_iter().enumerate().for_each(|(c, out)| {
+        let (gx, gy, span) = (c % l.gw, c / l.gw, dst_spans[c]);
+        let p = axis.position(gx, gy);
+        for k in p.saturating_sub(r)..=(p + r).min(axis.len(l) - 1) {
+            let t = taps[k + r - p];
+            let from = axis.column(gx, gy, k, l);
+            let part = span.meet(src.spans[from]);
+            let cells = part.cells();
+            if cells.is_empty() {
+                continue;
+            }
+            for (o, s) in out[cells.start - span.lo..cells.end - span.lo].iter_mut().zip(src.cells(from, part)) {
+                o[0] += t * s[0];
+                o[1] += t * s[1];
             }
         }
     });
+    dst
 }
 
 /// The range taps of Eq. (10) on the grid's `ln I` axis and how many reach below and above the centre.
-fn range_taps(l: &Layout, kernel: &BilateralKernel) -> (Vec<f32>, usize, usize) {
+fn range_taps(l: &Layout, kernel: &BilateralKernel) -> RangeTaps {
     // Undo the widening of the two tents along z (variance cell_z²/3) by evaluating the kernel slightly narrower.
     let sg = kernel.sigma_g_relative;
     let narrow = sg / (sg * sg - l.cell_z * l.cell_z / 3.0).max(sg * sg * 0.25).sqrt();
@@ -311,29 +403,39 @@ fn range_taps(l: &Layout, kernel: &BilateralKernel) -> (Vec<f32>, usize, usize) 
         (1..).take_while(|&k| k < l.gz as i64 && tap(dir * k) > RANGE_TAP_CUTOFF).last().unwrap_or(0) as usize
     };
     let (below, above) = (reach(-1), reach(1));
-    ((-(below as i64)..=above as i64).map(tap).collect(), below, above)
-}
-
-/// Convolve every `ln I` line with the range kernel of Eq. (10), output on `dst_spans`: the cell at `z_s` gathers
-/// the cells at `z_p` with weight `g(z_p - z_s)`, reading `src` inside `src_spans` only.
-fn blur_range(src: &[Cell], src_spans: &[Span], dst: &mut [Cell], dst_spans: &[Span], l: &Layout, range: &RangeTaps) {
-    let (taps, below, above) = range;
-    dst.par_chunks_mut(l.gz).enumerate().for_each(|(c, out)| {
-        let (have, line) = (src_spans[c], &src[c * l.gz..(c + 1) * l.gz]);
-        for j in dst_spans[c].cells() {
-            let cells = Span { lo: j.saturating_sub(*below), hi: j + above + 1 }.meet(have).cells();
-            let mut acc = [0.0f32; 2];
-            for (t, s) in taps[cells.start + below - j..].iter().zip(&line[cells]) {
-                acc[0] += t * s[0];
-                acc[1] += t * s[1];
-            }
-            out[j] = acc;
-        }
-    });
+    RangeTaps { taps: (-(below as i64)..=above as i64).map(tap).collect(), below, above }
 }
 
 /// Range taps with their reach below and above the centre.
-type RangeTaps = (Vec<f32>, usize, usize);
+struct RangeTaps {
+    taps: Vec<f32>,
+    below: usize,
+    above: usize,
+}
+
+/// Convolve every `ln I` line with the range kernel of Eq. (10), output on `spans`: the cell at `z_s` gathers the
+/// cells at `z_p` with weight `g(z_p - z_s)`, reading `src` inside its spans only.
+fn blur_range(src: &Bands, spans: Vec<Span>, range: &RangeTaps) -> Bands {
+    let mut dst = Bands::new(spans);
+    let dst_spans = dst.spans.clone();
+    columns_mut(&mut dst).into_par_iter().enumerate().for_each(|(c, out)| {
+        let (have, span) = (src.spans[c], dst_spans[c]);
+        for (o, j) in out.iter_mut().zip(span.cells()) {
+            let part = Span { lo: j.saturating_sub(range.below), hi: j + range.above + 1 }.meet(have);
+            let cells = part.cells();
+            if cells.is_empty() {
+                continue;
+            }
+            let mut acc = [0.0f32; 2];
+            for (t, s) in range.taps[cells.start + range.below - j..].iter().zip(src.cells(c, part)) {
+                acc[0] += t * s[0];
+                acc[1] += t * s[1];
+            }
+            *o = acc;
+        }
+    });
+    dst
+}
 
 fn gaussian_taps(sigma: f32) -> Vec<f32> {
     let r = (3.0 * sigma).ceil() as i64;
@@ -345,64 +447,60 @@ fn gaussian_taps(sigma: f32) -> Vec<f32> {
 /// y blur is needed on `B`, the x blur on the cells within `r` columns (along y) of `B`, and each pass can skip what
 /// its input holds no weight for. Spatial blur runs before the range blur (they commute: both are linear and
 /// separable, zero outside the grid).
-fn blur(grid: Vec<Cell>, occupied: &[Span], l: &Layout, kernel: &BilateralKernel, space: &[f32]) -> Vec<Cell> {
+fn blur(splatted: Bands, l: &Layout, kernel: &BilateralKernel, space: &[f32]) -> Bands {
     let range = range_taps(l, kernel);
     let r = space.len() / 2;
-    let needed_by_range: Vec<Span> = occupied.iter().map(|s| s.widen(range.1, range.2, l.gz)).collect();
+    let occupied = &splatted.spans;
+    let needed_by_range: Vec<Span> = occupied.iter().map(|s| s.widen(range.below, range.above, l.gz)).collect();
     let x_input = hull_along(occupied, l, r, Axis::X);
     let x_needed = hull_along(&needed_by_range, l, r, Axis::Y);
     let x_spans: Vec<Span> = x_input.iter().zip(&x_needed).map(|(a, b)| a.meet(*b)).collect();
     let y_input = hull_along(&x_spans, l, r, Axis::Y);
     let y_spans: Vec<Span> = y_input.iter().zip(&needed_by_range).map(|(a, b)| a.meet(*b)).collect();
 
-    let mut splatted = grid;
-    let mut other = vec![[0.0f32; 2]; splatted.len()];
-    blur_axis(&splatted, occupied, &mut other, &x_spans, l, space, Axis::X);
-    blur_axis(&other, &x_spans, &mut splatted, &y_spans, l, space, Axis::Y);
-    blur_range(&splatted, &y_spans, &mut other, occupied, l, &range);
-    other
+    let along_x = blur_axis(&splatted, x_spans, l, space, Axis::X);
+    let occupied = splatted.spans;
+    let along_y = blur_axis(&along_x, y_spans, l, space, Axis::Y);
+    drop(along_x);
+    blur_range(&along_y, occupied, &range)
 }
 
 /// Trilinear read of `sum(w I) / sum(w)` at every pixel's `(x, y, ln I)`, done separably: for each pixel row the
-/// two grid rows around it are interpolated in y into a row buffer (only the cells its pixels need), which the
-/// pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its own value.
-fn slice(grid: &[Cell], values: &[f32], ln: &[f32], w: usize, l: &Layout) -> Vec<f32> {
+/// two grid rows around it are interpolated in y into a row buffer (over the spans of the columns its pixels can
+/// reach), which the pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its
+/// own value.
+fn slice(grid: &Bands, values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout) -> Vec<f32> {
     let h = values.len() / w;
-    let row_len = l.gw * l.gz;
     let (rows, _) = row_groups(h, l);
     let columns: Vec<(usize, f32)> = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
     let mut out = vec![0.0f32; w * h];
-    out.par_chunks_mut(w).enumerate().for_each_init(
-        || (RowBuffer::new(l), Vec::new()),
-        |(buf, zs), (y, out_row)| {
+    schedule::for_each_band(
+        &mut out,
+        w,
+        || RowBuffer::new(l),
+        |buf, y, out_row| {
             let (gy, ty) = rows[y];
-            zs.clear();
-            for x in 0..w {
-                let (gx, _) = columns[x];
-                let gz = cell((ln[y * w + x] - l.z_min) / l.cell_z, l.gz);
-                zs.push(gz);
-                buf.widen(gx, gz.0, gz.0 + 2);
-                buf.widen(gx + 1, gz.0, gz.0 + 2);
-            }
-            let (below, above) =
-                (&grid[gy * row_len..(gy + 1) * row_len], &grid[(gy + 1) * row_len..(gy + 2) * row_len]);
-            for (gx, &used) in buf.used.iter().enumerate() {
-                let at = gx * l.gz;
-                let cells = at + used.cells().start..at + used.cells().end;
-                for ((d, a), b) in buf.cells[cells.clone()].iter_mut().zip(&below[cells.clone()]).zip(&above[cells]) {
+            for gx in 0..l.gw {
+                let (below, above) = (gy * l.gw + gx, (gy + 1) * l.gw + gx);
+                // A pixel's cells were splatted into both grid rows, so they lie in the hull of the two spans.
+                let span = grid.spans[below].hull(grid.spans[above]);
+                buf.used[gx] = span;
+                for (z, d) in span.cells().zip(&mut buf.cells[gx * l.gz..][span.cells()]) {
+                    let (a, b) = (grid.at_or_zero(below, z), grid.at_or_zero(above, z));
                     *d = [(1.0 - ty) * a[0] + ty * b[0], (1.0 - ty) * a[1] + ty * b[1]];
                 }
             }
-            for (x, o) in out_row.iter_mut().enumerate() {
-                let ((gx, tx), (gz, tz)) = (columns[x], zs[x]);
-                let mut acc = [0.0f32; 2];
-                for (dx, wx) in [(0, 1.0 - tx), (1, tx)] {
-                    let base = (gx + dx) * l.gz + gz;
-                    let (c0, c1) = (buf.cells[base], buf.cells[base + 1]);
-                    acc[0] += wx * ((1.0 - tz) * c0[0] + tz * c1[0]);
-                    acc[1] += wx * ((1.0 - tz) * c0[1] + tz * c1[1]);
-                }
-                *o = if acc[1] > 1e-30 { acc[0] / acc[1] } else { values[y * w + x] };
+            let row = y * w..(y + 1) * w;
+            for (((o, &(gx, tx)), &(gz, tz)), &v) in
+                out_row.iter_mut().zip(&columns).zip(&zs[row.clone()]).zip(&values[row])
+            {
+                let base = gx * l.gz + gz as usize;
+                let c = &buf.cells[base..base + l.gz + 2];
+                let (c00, c01, c10, c11) = (c[0], c[1], c[l.gz], c[l.gz + 1]);
+                let (wx0, wx1) = (1.0 - tx, tx);
+                let num = wx0 * ((1.0 - tz) * c00[0] + tz * c01[0]) + wx1 * ((1.0 - tz) * c10[0] + tz * c11[0]);
+                let den = wx0 * ((1.0 - tz) * c00[1] + tz * c01[1]) + wx1 * ((1.0 - tz) * c10[1] + tz * c11[1]);
+                *o = if den > 1e-30 { num / den } else { v };
             }
             buf.clear(l.gz);
         },
