@@ -50,7 +50,7 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
     let (lo, hi) = (10f32.powf(LOG_SCOTOPIC_LIMIT), 10f32.powf(LOG_SCOTOPIC_LIMIT + LOG_MESOPIC_WIDTH));
     let frac = |f: &dyn Fn(f32) -> bool| y.iter().filter(|&&v| f(v)).count() as f32 / n as f32;
     let win = |w: eyeadapt_io::exr::Window| [w.0.into(), w.1.into(), w.2 as i64, w.3 as i64];
-    let info = &s.image.info;
+    let info = &s.info;
     Ok(Report {
         file: path.display().to_string(),
         format: info.format.clone(),

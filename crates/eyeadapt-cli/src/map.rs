@@ -127,27 +127,30 @@ fn map_one(
     let s = scene::load(&job.input, &args.input)?;
     let t_read = t0.elapsed();
     stage("mapping");
-    let mapped = op.map(&s.frame, filter).with_context(|| format!("{}", job.input.display()))?;
+    let scene::Scene { info, calibration, frame } = s;
+    let mapped = op.map(&frame, filter).with_context(|| format!("{}", job.input.display()))?;
+    drop(frame); // peak memory: the scene is not needed beside the display frame
     let t_map = t0.elapsed() - t_read;
     let (w, h) = (mapped.display.width(), mapped.display.height());
     stage("writing");
     let mut clipped = None;
+    let eyeadapt_model::Mapped { display, adaptation } = mapped;
     match job.format {
         OutputFormat::Sdr(f) => {
-            let sdr = op.display.frame_to_sdr(&mapped.display);
+            let sdr = op.display.frame_to_sdr(&display);
+            drop(display);
             clipped = Some(clipped_fraction(&sdr));
             eyeadapt_io::write_sdr(&job.output, w, h, &sdr, f)?;
         }
-        OutputFormat::Exr => eyeadapt_io::write_exr(&job.output, &mapped.display, Some(1.0))?,
+        OutputFormat::Exr => eyeadapt_io::write_exr(&job.output, &display, Some(1.0))?,
     }
     if let Some(path) = &args.save_adaptation {
-        let mes: Vec<f32> = mapped.adaptation.cone.values().iter().map(|&v| mesopic_factor(v)).collect();
+        let mes: Vec<f32> = adaptation.cone.values().iter().map(|&v| mesopic_factor(v)).collect();
         let mes = Plane::new(w, h, mes).expect("same size");
-        let planes = [("I_A_cone", &mapped.adaptation.cone), ("I_A_rod", &mapped.adaptation.rod), ("mesopic", &mes)];
+        let planes = [("I_A_cone", &adaptation.cone), ("I_A_rod", &adaptation.rod), ("mesopic", &mes)];
         eyeadapt_io::write_planes(path, &planes)?;
     }
     if verbose > 0 {
-        let info = &s.image.info;
         let total = t0.elapsed();
         let mut report = format!(
             "{} -> {}: {w}x{h} {}, calibration {} = {} cd/m² per unit, primaries {}, filter {}, sigma_s {:.1} px\n  \
@@ -155,8 +158,8 @@ fn map_one(
             job.input.display(),
             job.output.display(),
             info.format,
-            s.calibration.source,
-            s.calibration.scale,
+            calibration.source,
+            calibration.scale,
             info.primaries_source,
             filter.name(),
             op.kernel(w, h).sigma_s,

@@ -2,15 +2,15 @@
 
 use crate::args::InputArgs;
 use anyhow::{Context, Result};
-use eyeadapt_io::HdrImage;
+use eyeadapt_io::ImageInfo;
 use eyeadapt_model::calibration::{self, Calibration};
 use eyeadapt_model::Frame;
 use std::path::Path;
 
 /// A file read and calibrated.
 pub struct Scene {
-    /// The decoded file (working space, file units).
-    pub image: HdrImage,
+    /// What the file said.
+    pub info: ImageInfo,
     /// The calibration used.
     pub calibration: Calibration,
     /// Linear Rec. 709 RGB in cd/m².
@@ -22,7 +22,7 @@ pub fn load(path: &Path, input: &InputArgs) -> Result<Scene> {
     let image = eyeadapt_io::read(path, &input.read_options())?;
     let calibration = calibration::resolve(input.calibration(), image.info.calibration, &image.frame)
         .with_context(|| format!("{}: calibration", path.display()))?;
-    let mut frame = image.frame.clone();
+    let mut frame = image.frame;
     calibration::to_luminance(&mut frame, calibration.scale);
-    Ok(Scene { image, calibration, frame })
+    Ok(Scene { info: image.info, calibration, frame })
 }

@@ -88,7 +88,7 @@ pub fn encode<W: Write + Seek>(
             let mut enc = png::Encoder::new(out, w, h);
             enc.set_color(png::ColorType::Rgb);
             enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-            enc.set_compression(png::Compression::Fast);
+            enc.set_compression(png::Compression::Fastest);
             let bytes = if format == SdrFormat::Png8 {
                 enc.set_depth(png::BitDepth::Eight);
                 quantize8(pixels)

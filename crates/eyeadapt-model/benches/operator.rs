@@ -2,10 +2,6 @@
 //! exact filter at a small size (it costs O(N sigma_s²)). `cargo bench -p eyeadapt-model`.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
-/// The allocator of the `eyeadapt` binary, so that the benches see the same cost of large allocations.
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
 use eyeadapt_model::temporal::TimeCourse;

@@ -299,16 +299,6 @@ impl Bands {
         let at = self.start[c] + cells.start - own.lo;
         &self.cells[at..at + cells.len()]
     }
-
-    /// Cell `z` of column `c`, zero outside its span.
-    fn at_or_zero(&self, c: usize, z: usize) -> Cell {
-        let s = self.spans[c];
-        if (s.lo..s.hi).contains(&z) {
-            self.cells[self.start[c] + z - s.lo]
-        } else {
-            [0.0; 2]
-        }
-    }
 }
 
 /// Each column's share of a [`Bands`] buffer, for writing columns in parallel.
@@ -483,11 +473,13 @@ fn slice(grid: &Bands, values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout) 
             for gx in 0..l.gw {
                 let (below, above) = (gy * l.gw + gx, (gy + 1) * l.gw + gx);
                 // A pixel's cells were splatted into both grid rows, so they lie in the hull of the two spans.
-                let span = grid.spans[below].hull(grid.spans[above]);
-                buf.used[gx] = span;
-                for (z, d) in span.cells().zip(&mut buf.cells[gx * l.gz..][span.cells()]) {
-                    let (a, b) = (grid.at_or_zero(below, z), grid.at_or_zero(above, z));
-                    *d = [(1.0 - ty) * a[0] + ty * b[0], (1.0 - ty) * a[1] + ty * b[1]];
+                let (sa, sb) = (grid.spans[below], grid.spans[above]);
+                buf.used[gx] = sa.hull(sb);
+                let column = &mut buf.cells[gx * l.gz..(gx + 1) * l.gz];
+                for (span, from, weight) in [(sa, below, 1.0 - ty), (sb, above, ty)] {
+                    for (d, s) in column[span.cells()].iter_mut().zip(grid.cells(from, span)) {
+                        *d = [d[0] + weight * s[0], d[1] + weight * s[1]];
+                    }
                 }
             }
             let row = y * w..(y + 1) * w;
