@@ -1,5 +1,6 @@
-//! Criterion benchmarks of the static operator on seeded synthetic scenes: the fast filter at 1 and 16 MP, the
-//! exact filter at a small size (it costs O(N sigma_s²)). `cargo bench -p eyeadapt-model`.
+//! Criterion benchmarks on seeded synthetic scenes: each stage of the static operator at 1 MP (luminance, fast
+//! filter, response, display; the exact filter at 256², it costs O(N sigma_s²)), the whole operator at 1 and 16 MP,
+//! and one step of the time-dependent operator at 1080p. `cargo bench -p eyeadapt-model`.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -37,21 +38,13 @@ fn stages(c: &mut Criterion) {
     g.bench_function("filter_fast/1024x1024", |b| b.iter(|| BilateralGrid::default().filter(&photopic, &kernel)));
     let mapped = op.map(&s, &BilateralGrid::default()).unwrap();
     g.bench_function("response/1024x1024", |b| b.iter(|| op.respond(&s, &mapped.adaptation)));
-    g.bench_function("display_sdr8/1024x1024", |b| {
-        b.iter(|| op.display.frame_to_sdr(&mapped.display).iter().map(|p| p.map(srgb8)).collect::<Vec<_>>())
-    });
+    g.bench_function("display_sdr/1024x1024", |b| b.iter(|| op.display.frame_to_sdr(&mapped.display)));
     let small = scene(256, 256);
     let (photopic, _) = local::luminance_planes(&small);
     let kernel = op.kernel(256, 256);
     g.throughput(Throughput::Elements(256 * 256));
     g.bench_function("filter_exact/256x256", |b| b.iter(|| Exact.filter(&photopic, &kernel)));
     g.finish();
-}
-
-/// sRGB encoding to 8 bits, as the PNG writer does it.
-fn srgb8(v: f32) -> u8 {
-    let e = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
-    (e.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 
 fn bench(c: &mut Criterion) {
