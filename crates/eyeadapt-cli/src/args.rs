@@ -142,7 +142,14 @@ pub struct SequenceArgs {
     /// JPEG quality for .jpg frames.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100), default_value_t = 90)]
     pub quality: u8,
+    /// x264 preset for video output (slower presets give smaller files at the same quality, CRF 18).
+    #[arg(long, value_parser = X264_PRESETS, default_value = "veryfast")]
+    pub preset: String,
 }
+
+/// The presets of x264, fastest first.
+pub const X264_PRESETS: [&str; 10] =
+    ["ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow", "placebo"];
 
 /// `eyeadapt simulate`.
 #[derive(Args, Debug)]

@@ -96,19 +96,23 @@ pub enum FrameSink {
         fps: f64,
         /// 10-bit output.
         ten_bit: bool,
+        /// x264 preset.
+        preset: String,
         /// The encoder, once started.
         writer: Option<VideoWriter>,
     },
 }
 
 impl FrameSink {
-    /// The sink for `output`: a video by its extension, else an image pattern (which must hold a `%d`).
-    pub fn new(output: &Path, fps: f64, depth: &str, quality: u8) -> Result<Self> {
+    /// The sink for `output`: a video by its extension (encoded with x264 `preset`), else an image pattern (which
+    /// must hold a `%d`).
+    pub fn new(output: &Path, fps: f64, depth: &str, quality: u8, preset: &str) -> Result<Self> {
         if is_video(output) {
             if depth == "16" {
                 bail!("video output is 8- or 10-bit (--depth 8 or 10)");
             }
-            return Ok(Self::Video { path: output.to_owned(), fps, ten_bit: depth == "10", writer: None });
+            let (path, ten_bit, preset) = (output.to_owned(), depth == "10", preset.to_owned());
+            return Ok(Self::Video { path, fps, ten_bit, preset, writer: None });
         }
         let name = output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let pattern = Pattern::parse(&name).with_context(|| {
@@ -143,9 +147,9 @@ impl FrameSink {
                 let sdr = display.frame_to_sdr(frame);
                 eyeadapt_io::write_sdr(&self.image_path(index).expect("images"), w, h, &sdr, f)?
             }
-            Self::Video { path, fps, ten_bit, writer } => {
+            Self::Video { path, fps, ten_bit, preset, writer } => {
                 if writer.is_none() {
-                    *writer = Some(VideoWriter::start(path, w, h, *fps, *ten_bit)?);
+                    *writer = Some(VideoWriter::start(path, w, h, *fps, *ten_bit, preset)?);
                 }
                 let sdr = display.frame_to_sdr(frame);
                 writer.as_mut().expect("started").push(w, h, &sdr)?;

@@ -79,7 +79,7 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
     }
     if let Some(video) = &args.video {
         let mut a = adapter(args, op, filter.as_ref(), &before)?;
-        let mut sink = FrameSink::new(video, args.fps, "8", 90)?;
+        let mut sink = FrameSink::new(video, args.fps, "8", 90, "veryfast")?;
         let step = args.speedup / args.fps;
         let frames = (args.duration / step).floor() as usize + 1;
         for i in 0..frames {

@@ -28,8 +28,8 @@ pub struct VideoWriter {
 }
 
 impl VideoWriter {
-    /// Start ffmpeg for `width` × `height` frames at `fps`, 8 or 10 bits per channel.
-    pub fn start(target: &Path, width: usize, height: usize, fps: f64, ten_bit: bool) -> Result<Self> {
+    /// Start ffmpeg for `width` × `height` frames at `fps`, 8 or 10 bits per channel, H.264 with x264 `preset`.
+    pub fn start(target: &Path, width: usize, height: usize, fps: f64, ten_bit: bool, preset: &str) -> Result<Self> {
         let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
         std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))?;
         let ext = target.extension().and_then(|e| e.to_str()).unwrap_or("mp4");
@@ -42,7 +42,7 @@ impl VideoWriter {
         let mut child = Command::new("ffmpeg")
             .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", input_format])
             .args(["-s", &format!("{width}x{height}"), "-framerate", &format!("{fps}"), "-i", "-"])
-            .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-preset", "medium", "-crf", "18"])
+            .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-preset", preset, "-crf", "18"])
             .args(["-pix_fmt", output_format, "-colorspace", "bt709", "-color_primaries", "bt709"])
             .args(["-color_trc", "iec61966-2-1", "-movflags", "+faststart"])
             .arg(&temp)
