@@ -105,8 +105,7 @@ impl AdaptationFilter for BilateralGrid {
             let (gz, tz) = cell((ln(v) - z_min) / cell_z, gz);
             (gz as u32, tz)
         });
-        let (grid, occupied) = splat(values, &zs, w, h, &layout);
-        let splatted = Bands::dense(grid, occupied, layout.gz);
+        let splatted = splat(values, &zs, w, h, &layout);
         // Spatial Gaussian in cells, narrowed by the splat and slice tents (variance 1/6 cell² each).
         let sigma_cells = kernel.sigma_s / layout.cell_px;
         let sigma_blur = (sigma_cells * sigma_cells - 1.0 / 3.0).max(0.25).sqrt();
@@ -189,27 +188,22 @@ fn row_groups(h: usize, l: &Layout) -> (Vec<(usize, f32)>, Vec<std::ops::Range<u
     (rows, groups)
 }
 
-/// Splat one pixel row along x and `ln I` into the row buffer, marking the spans its pixels touch (runs of pixels
-/// share a column, so a span is widened once per run).
-fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[(u32, f32)], values: &[f32], gz_len: usize) {
+/// The `ln I` runs of pixel row `y` per grid column: pixel `x` touches cells `gz`, `gz + 1` of columns `gx`,
+/// `gx + 1` (runs of pixels share a column, so a span is widened once per run).
+fn row_spans(columns: &[(usize, f32)], zs: &[(u32, f32)], gw: usize) -> Vec<Span> {
+    let mut used = vec![Span::EMPTY; gw];
     let mut run = (usize::MAX, Span::EMPTY);
-    for ((&(gx, tx), &(gz, tz)), &v) in columns.iter().zip(zs).zip(values) {
-        let (gz, base) = (gz as usize, gx * gz_len + gz as usize);
-        let c = &mut buf.cells[base..base + gz_len + 2];
-        let (wx0, wx1) = (1.0 - tx, tx);
-        let (w00, w01, w10, w11) = (wx0 * (1.0 - tz), wx0 * tz, wx1 * (1.0 - tz), wx1 * tz);
-        c[0] = [c[0][0] + w00 * v, c[0][1] + w00];
-        c[1] = [c[1][0] + w01 * v, c[1][1] + w01];
-        c[gz_len] = [c[gz_len][0] + w10 * v, c[gz_len][1] + w10];
-        c[gz_len + 1] = [c[gz_len + 1][0] + w11 * v, c[gz_len + 1][1] + w11];
+    for (&(gx, _), &(gz, _)) in columns.iter().zip(zs) {
+        let gz = gz as usize;
         if gx != run.0 {
-            mark(&mut buf.used, run);
+            mark(&mut used, run);
             run = (gx, Span { lo: gz, hi: gz + 2 });
         } else {
             run.1 = Span { lo: run.1.lo.min(gz), hi: run.1.hi.max(gz + 2) };
         }
     }
-    mark(&mut buf.used, run);
+    mark(&mut used, run);
+    used
 }
 
 /// Widen the spans of columns `gx` and `gx + 1` (a pixel's two corners along x) by `span`.
@@ -220,49 +214,89 @@ fn mark(used: &mut [Span], (gx, span): (usize, Span)) {
     }
 }
 
-/// Trilinear splat of every pixel's `(w I, w)`, done separably: each pixel row is splatted along x and `ln I` into a
-/// row buffer, which is then added to the grid rows below and above it. Pixel rows are grouped by the grid row
-/// below them; groups of one parity write disjoint pairs of grid rows, so they run in parallel, and every cell
-/// receives its sums in the same order whatever the number of threads. Returns the grid and each column's span.
-fn splat(values: &[f32], zs: &[(u32, f32)], w: usize, h: usize, l: &Layout) -> (Vec<Cell>, Vec<Span>) {
-    let mut grid = vec![[0.0f32; 2]; l.gw * l.gh * l.gz];
+/// The cells the splat will write, per grid column (the occupancy `O`; each pixel row's spans go to the grid rows
+/// below and above it), and each pixel row's spans.
+type Occupancy = (Vec<Span>, Vec<Vec<Span>>);
+
+fn occupancy(zs: &[(u32, f32)], columns: &[(usize, f32)], rows: &[(usize, f32)], w: usize, l: &Layout) -> Occupancy {
+    let per_row: Vec<Vec<Span>> = (0..rows.len())
+        .into_par_iter()
+        .with_min_len(16)
+        .map(|y| row_spans(columns, &zs[y * w..(y + 1) * w], l.gw))
+        .collect();
     let mut spans = vec![Span::EMPTY; l.gw * l.gh];
-    let row_len = l.gw * l.gz;
+    for (&(gy, _), used) in rows.iter().zip(&per_row) {
+        for g in [gy, gy + 1] {
+            for (s, &u) in spans[g * l.gw..(g + 1) * l.gw].iter_mut().zip(used) {
+                *s = s.hull(u);
+            }
+        }
+    }
+    (spans, per_row)
+}
+
+/// Splat one pixel row along x and `ln I` into the row buffer (its spans were marked by [`row_spans`]).
+fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[(u32, f32)], values: &[f32], gz_len: usize) {
+    for ((&(gx, tx), &(gz, tz)), &v) in columns.iter().zip(zs).zip(values) {
+        let base = gx * gz_len + gz as usize;
+        let c = &mut buf.cells[base..base + gz_len + 2];
+        let (wx0, wx1) = (1.0 - tx, tx);
+        let (w00, w01, w10, w11) = (wx0 * (1.0 - tz), wx0 * tz, wx1 * (1.0 - tz), wx1 * tz);
+        c[0] = [c[0][0] + w00 * v, c[0][1] + w00];
+        c[1] = [c[1][0] + w01 * v, c[1][1] + w01];
+        c[gz_len] = [c[gz_len][0] + w10 * v, c[gz_len][1] + w10];
+        c[gz_len + 1] = [c[gz_len + 1][0] + w11 * v, c[gz_len + 1][1] + w11];
+    }
+}
+
+/// Trilinear splat of every pixel's `(w I, w)` into a grid stored by the occupancy's spans, done separably: each
+/// pixel row is splatted along x and `ln I` into a row buffer, which is then added to the grid rows below and above
+/// it. Pixel rows are grouped by the grid row below them; groups of one parity write disjoint pairs of grid rows,
+/// so they run in parallel, and every cell receives its sums in the same order whatever the number of threads.
+fn splat(values: &[f32], zs: &[(u32, f32)], w: usize, h: usize, l: &Layout) -> Bands {
     let (rows, groups) = row_groups(h, l);
     let columns: Vec<(usize, f32)> = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
+    let (occupied, per_row) = occupancy(zs, &columns, &rows, w, l);
+    let mut grid = Bands::new(occupied);
+    let row_start: Vec<usize> =
+        (0..=l.gh).map(|gy| grid.start.get(gy * l.gw).copied().unwrap_or(grid.cells.len())).collect();
+    let (spans, start) = (&grid.spans, &grid.start);
     for parity in 0..2 {
-        let start = (parity * row_len).min(grid.len());
-        let span_start = (parity * l.gw).min(spans.len());
-        grid[start..]
-            .par_chunks_mut(2 * row_len)
-            .zip(spans[span_start..].par_chunks_mut(2 * l.gw))
-            .enumerate()
-            .for_each_init(
-                || RowBuffer::new(l),
-                |buf, (k, (pair, pair_spans))| {
-                    let gy = parity + 2 * k;
-                    for y in groups.get(gy).cloned().unwrap_or(0..0) {
-                        let row = y * w..(y + 1) * w;
-                        splat_row(buf, &columns, &zs[row.clone()], &values[row], l.gz);
-                        let ty = rows[y].1;
-                        for (row, wy) in [(0, 1.0 - ty), (1, ty)] {
-                            let Some(dst) = pair.get_mut(row * row_len..(row + 1) * row_len) else { continue };
-                            for (gx, &used) in buf.used.iter().enumerate() {
-                                let span = &mut pair_spans[row * l.gw + gx];
-                                *span = span.hull(used);
-                                let at = gx * l.gz;
-                                for (d, s) in dst[at..][used.cells()].iter_mut().zip(&buf.cells[at..][used.cells()]) {
-                                    d[0] += wy * s[0];
-                                    d[1] += wy * s[1];
-                                }
+        // Pairs of grid rows (parity + 2k, parity + 2k + 1) as disjoint slices of the cells.
+        let mut pairs = Vec::new();
+        let mut rest: &mut [Cell] = &mut grid.cells[row_start[parity.min(l.gh)]..];
+        for gy in (parity..l.gh).step_by(2) {
+            let end = row_start[(gy + 2).min(l.gh)] - row_start[gy];
+            let (pair, tail) = std::mem::take(&mut rest).split_at_mut(end);
+            pairs.push((gy, pair));
+            rest = tail;
+        }
+        pairs.into_par_iter().for_each_init(
+            || RowBuffer::new(l),
+            |buf, (gy, pair)| {
+                for y in groups[gy].clone() {
+                    let row = y * w..(y + 1) * w;
+                    splat_row(buf, &columns, &zs[row.clone()], &values[row], l.gz);
+                    let ty = rows[y].1;
+                    for (g, wy) in [(gy, 1.0 - ty), (gy + 1, ty)] {
+                        for (gx, &used) in per_row[y].iter().enumerate() {
+                            let c = g * l.gw + gx;
+                            // This row's cells of the column, within the column's span (the occupancy holds them).
+                            let at = start[c] - row_start[gy] + used.cells().start.saturating_sub(spans[c].lo);
+                            let column = &mut pair[at..at + used.cells().len()];
+                            for (d, s) in column.iter_mut().zip(&buf.cells[gx * l.gz..][used.cells()]) {
+                                d[0] += wy * s[0];
+                                d[1] += wy * s[1];
                             }
                         }
-                        buf.clear(l.gz);
                     }
-                },
-            );
+                    buf.used.copy_from_slice(&per_row[y]);
+                    buf.clear(l.gz);
+                }
+            },
+        );
     }
-    (grid, spans)
+    grid
 }
 
 /// Grid columns stored by their spans only: column `c` holds the cells `spans[c]`, at `start[c]` in `cells`.
@@ -282,12 +316,6 @@ impl Bands {
             total += s.cells().len();
         }
         Self { spans, start, cells: vec![[0.0; 2]; total] }
-    }
-
-    /// The dense grid of the splat, column `c` at `c * gz`, as bands.
-    fn dense(cells: Vec<Cell>, spans: Vec<Span>, gz: usize) -> Self {
-        let start = spans.iter().enumerate().map(|(c, s)| c * gz + s.cells().start).collect();
-        Self { spans, start, cells }
     }
 
     /// The cells of column `c` within `span` (a part of its own span).
