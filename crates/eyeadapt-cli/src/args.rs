@@ -233,6 +233,10 @@ pub struct InputArgs {
     /// OpenEXR: the part to read, by name (default: the first part with RGB or Y channels).
     #[arg(long, value_name = "NAME")]
     pub part: Option<String>,
+    /// OpenEXR: the view to read, by name, in multi-view files (single-part `multiView` or parts with a `view`
+    /// attribute; default: the default view, the first of `multiView`, or the view of the part read).
+    #[arg(long, value_name = "NAME")]
+    pub view: Option<String>,
     /// OpenEXR: cover the display window (outside the data window is black) or the data window only.
     #[arg(long, value_enum, default_value_t = CropArg::Display)]
     pub crop: CropArg,
@@ -250,6 +254,7 @@ impl InputArgs {
             scale,
             scene_luminance,
             part: None,
+            view: None,
             crop: CropArg::Display,
             max_pixels: eyeadapt_io::DEFAULT_MAX_SAMPLES,
         }
@@ -268,6 +273,7 @@ impl InputArgs {
     pub fn read_options(&self) -> eyeadapt_io::ReadOptions {
         eyeadapt_io::ReadOptions {
             part: self.part.clone(),
+            view: self.view.clone(),
             crop: match self.crop {
                 CropArg::Display => eyeadapt_io::Crop::Display,
                 CropArg::Data => eyeadapt_io::Crop::Data,

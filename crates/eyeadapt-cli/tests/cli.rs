@@ -40,11 +40,9 @@ fn maps_every_still_of_the_shared_data() {
     let o = Command::new(common::bin()).args(&args).output().unwrap();
     let err = stderr(&o);
     assert!(!err.contains("panicked"), "{err}");
-    let unsupported = stills.iter().filter(|p| common::is_luminance_chroma(&p.to_string_lossy())).count();
-    assert_eq!(o.status.code(), Some(1), "luminance/chroma files fail, the rest succeed: {err}");
-    assert_eq!(err.lines().filter(|l| l.contains("not supported yet")).count(), unsupported, "{err}");
-    assert_eq!(err.lines().count(), unsupported, "only the unsupported files fail: {err}");
-    for still in stills.iter().filter(|p| !common::is_luminance_chroma(&p.to_string_lossy())) {
+    assert_eq!(o.status.code(), Some(0), "every still reads, luminance/chroma ones included: {err}");
+    assert_eq!(err.lines().count(), 0, "{err}");
+    for still in &stills {
         let name = still.file_name().unwrap().to_string_lossy().to_string();
         let stem = still.file_stem().unwrap().to_string_lossy().to_string();
         let shared = stills.iter().filter(|p| p.file_stem() == still.file_stem()).count() > 1;

@@ -19,8 +19,8 @@ fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let codec_copy = (name.starts_with("office_comp_") && name != "office_comp_piz.exr")
             || (name.starts_with("tahoe128_") && name != "tahoe128_zip.exr");
-        if common::is_luminance_chroma(&name) || codec_copy {
-            continue; // luminance/chroma: not read yet; codec copies of one photograph: one of each is enough
+        if codec_copy {
+            continue; // codec copies of one photograph: one of each is enough
         }
         let image = eyeadapt_io::read(&path, &Default::default()).unwrap();
         let cal =

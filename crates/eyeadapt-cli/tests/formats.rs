@@ -77,3 +77,120 @@ fn exr_multipart_lists_parts_and_selects_by_name() {
     let err = read(&path, &ReadOptions { part: Some("nope".into()), ..Default::default() }).unwrap_err();
     assert!(err.to_string().contains("no part named 'nope'"), "{err}");
 }
+
+/// The luminance/chroma files of the shared data, with the FNV-1a 64 hash of the data-window RGB (f32 bits,
+/// little-endian, row-major) that OpenEXR 3.1.5's `RgbaInputFile` gives for each (Debian's libopenexr-dev, read
+/// into an `Rgba` frame buffer and widened to f32).
+const LUMINANCE_CHROMA: [(&str, u64); 7] = [
+    ("stills/exr/StarField.exr", 0x84ad_e934_34bd_98c2),
+    ("stills/exr/MtTamNorth.exr", 0xcd2a_8b1b_0efd_e6bc),
+    ("stills/exr/CrissyField.exr", 0xd24f_4744_c8ea_5444),
+    ("stills/exr/Flowers.exr", 0x3186_2750_4868_8fff),
+    ("stills/exr_codecs/office_comp_b44.exr", 0x160f_ca81_3488_c7c2),
+    ("edge/exr_layout/Rec709_YC.exr", 0x73ae_7c27_61b5_a9b6),
+    ("edge/exr_layout/XYZ_YC.exr", 0xa07a_2fbc_2dc7_15f5),
+];
+
+#[test]
+fn luminance_chroma_reads_as_openexr_reads_it_bit_for_bit() {
+    for (name, expected) in LUMINANCE_CHROMA {
+        let select = eyeadapt_io::exr::Select { crop: Crop::Data, ..Default::default() };
+        let e = eyeadapt_io::exr::decode(&common::data_dir().join(name), select, &Default::default()).unwrap();
+        assert!(e.luminance_chroma, "{name}");
+        let hash = e
+            .pixels
+            .iter()
+            .flatten()
+            .flat_map(|v| v.to_le_bytes())
+            .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
+        assert_eq!(hash, expected, "{name}: {:#x}", hash);
+    }
+}
+
+/// Photopic luminance and chroma (R/Y, G/Y, B/Y) errors of `test` against `reference` over their common top-left
+/// window, where the reference luminance is above 1e-3 of its median: ((mean, p99) of luminance, of chroma).
+fn yc_errors(test: &eyeadapt_model::Frame, reference: &eyeadapt_model::Frame) -> [(f64, f64); 2] {
+    use eyeadapt_model::colour::photopic;
+    let (w, h) = (test.width().min(reference.width()), test.height().min(reference.height()));
+    let mut ys: Vec<f32> = reference.pixels().iter().map(|&p| photopic(p)).collect();
+    ys.sort_unstable_by(f32::total_cmp);
+    let floor = 1e-3 * ys[ys.len() / 2];
+    let (mut lum, mut chroma) = (Vec::new(), Vec::new());
+    for y in 0..h {
+        for x in 0..w {
+            let (a, b) = (test.pixels()[y * test.width() + x], reference.pixels()[y * reference.width() + x]);
+            let (ya, yb) = (photopic(a), photopic(b));
+            if yb > floor && ya > 0.0 {
+                lum.push(f64::from((ya - yb).abs() / yb));
+                chroma.push((0..3).map(|c| f64::from((a[c] / ya - b[c] / yb).abs())).fold(0.0, f64::max));
+            }
+        }
+    }
+    [lum, chroma].map(|mut v| {
+        v.sort_unstable_by(f64::total_cmp);
+        (v.iter().sum::<f64>() / v.len() as f64, v[(v.len() - 1) * 99 / 100])
+    })
+}
+
+#[test]
+fn luminance_chroma_copies_agree_with_their_rgb_originals() {
+    // Measured 2026-12-13 (mean, p99): luminance (0.00144, 0.0038), (0.00141, 0.0037), (0.0037, 0.034); chroma
+    // (0.033, 0.285), (0.033, 0.284), (0.038, 0.255). Luminance differs by half rounding (and B44's loss in the
+    // third pair); chroma by the 2x2 subsampling, most at colour edges. Grey in place of the chroma would be off by
+    // 0.43-0.79 on average (checked below), so the bounds say the chroma is there and in the right place.
+    let load = |p: &str| read(&common::data_dir().join(p), &ReadOptions::default()).unwrap().frame;
+    for (yc, rgb, luminance, chroma) in [
+        ("edge/exr_layout/Rec709_YC.exr", "edge/exr_layout/Rec709.exr", (0.002, 0.005), (0.04, 0.33)),
+        ("edge/exr_layout/XYZ_YC.exr", "edge/exr_layout/XYZ.exr", (0.002, 0.005), (0.04, 0.33)),
+        ("stills/exr_codecs/office_comp_b44.exr", "stills/exr_codecs/office_comp_piz.exr", (0.005, 0.04), (0.045, 0.3)),
+    ] {
+        let (test, reference) = (load(yc), load(rgb));
+        let [l, c] = yc_errors(&test, &reference);
+        println!("{yc}: luminance mean {:.5} p99 {:.5}, chroma mean {:.4} p99 {:.4}", l.0, l.1, c.0, c.1);
+        assert!(l.0 < luminance.0 && l.1 < luminance.1, "{yc}: luminance {l:?}");
+        assert!(c.0 < chroma.0 && c.1 < chroma.1, "{yc}: chroma {c:?}");
+        let grey: Vec<[f32; 3]> = test.pixels().iter().map(|&p| [eyeadapt_model::colour::photopic(p); 3]).collect();
+        let grey = eyeadapt_model::Frame::new(test.width(), test.height(), grey).unwrap();
+        let [_, g] = yc_errors(&grey, &reference);
+        println!("  grey instead: chroma mean {:.4} p99 {:.4}", g.0, g.1);
+        assert!(g.0 > 10.0 * c.0, "{yc}: grey would be off by {g:?}, the reconstruction by {c:?}");
+    }
+}
+
+#[test]
+fn xyz_chromaticities_are_read_as_cie_xyz() {
+    // XYZ.exr holds Rec709.exr's picture as CIE XYZ (chromaticities (1,0), (0,1), (0,0)); converted without a
+    // white adaptation they agree to half precision. Measured: luminance (0.00018, 0.00043), chroma (0.0007, 0.0024).
+    let load = |p: &str| read(&common::data_dir().join(p), &ReadOptions::default()).unwrap();
+    let (xyz, rec709) = (load("edge/exr_layout/XYZ.exr"), load("edge/exr_layout/Rec709.exr"));
+    assert!(xyz.info.primaries_source.contains("CIE XYZ"), "{}", xyz.info.primaries_source);
+    let [l, c] = yc_errors(&xyz.frame, &rec709.frame);
+    assert!(l.0 < 3e-4 && l.1 < 1e-3 && c.0 < 1e-3 && c.1 < 4e-3, "luminance {l:?}, chroma {c:?}");
+}
+
+#[test]
+fn luminance_chroma_stills_decode_to_plausible_colour_pictures() {
+    for (name, _) in LUMINANCE_CHROMA {
+        let image = read(&common::data_dir().join(name), &ReadOptions::default()).unwrap();
+        let px = image.frame.pixels();
+        assert!(image.info.format.contains("luminance/chroma from Y,RY,BY"), "{name}: {}", image.info.format);
+        assert_eq!(image.info.sanitized.total(), 0, "{name}: no NaN, Inf or negative samples");
+        assert!(px.iter().flatten().all(|v| v.is_finite()), "{name}"); // XYZ to Rec. 709 may leave the gamut
+        let mut y: Vec<f32> = px.iter().map(|&p| eyeadapt_model::colour::photopic(p)).collect();
+        y.sort_unstable_by(f32::total_cmp);
+        assert!(y[y.len() / 2] > 0.0 && y[y.len() - 1] > 4.0 * y[y.len() / 2], "{name}: not flat");
+        let saturation = px
+            .iter()
+            .map(|p| {
+                let (hi, lo) = (p[0].max(p[1]).max(p[2]), p[0].min(p[1]).min(p[2]));
+                if hi > 0.0 {
+                    f64::from((hi - lo) / hi)
+                } else {
+                    0.0
+                }
+            })
+            .sum::<f64>()
+            / px.len() as f64;
+        assert!((0.02..0.9).contains(&saturation), "{name}: mean saturation {saturation:.3}: colour, not grey");
+    }
+}

@@ -1,9 +1,24 @@
-//! OpenEXR through the `exr` crate: every compression it decodes, scanline and tiled (largest mip level), RGB(A)
-//! and Y-only parts, multi-part files (the first RGB part, or one by name), data window within the display window;
-//! and a half-float writer for display-linear output and adaptation maps.
+//! OpenEXR: every compression the `exr` crate decodes, scan-line and tiled (largest mip level), RGB(A), Y-only and
+//! luminance/chroma parts, multi-part and multi-view files (a part by name, a view by name), data window within the
+//! display window; and a half-float writer for display-linear output and adaptation maps.
+//!
+//! Luminance/chroma files (`Y` at every pixel, `RY` and `BY` subsampled 2×2) are read by our own scan-line reader
+//! ([`scanline`]), because the `exr` crate (1.74) refuses subsampled channels while it validates headers, before
+//! any block can be read. Of the routes open, this one keeps the build pure Rust and small: the crate's unvalidated
+//! header parser and its decompressors are reused, and what is ours is the offset table and chunk walk, the
+//! subsampled block layout, B44 ([`b44`], where the crate's decoder mishandles subsampling) and the chroma
+//! reconstruction ([`yca`], OpenEXR's `RgbaInputFile` bit for bit). Binding OpenEXR's C library would add a system
+//! dependency and `unsafe` code (which the workspace forbids); patching a vendored `exr` would mean carrying
+//! changes through its validation, block and image layers. Everything else goes through the crate's reader.
+
+mod b44;
+mod scanline;
+mod yca;
 
 use crate::error::{invalid, ErrorKind};
 use crate::limits::Limits;
+use exr::meta::header::Header;
+use exr::meta::{BlockDescription, MetaData};
 use exr::prelude::*;
 use eyeadapt_model::colour::Chromaticities;
 use std::io::{Seek, Write};
@@ -33,6 +48,8 @@ pub struct Exr {
     pub pixels: Vec<[f32; 3]>,
     /// `chromaticities` attribute, if present and valid.
     pub chromaticities: Option<Chromaticities>,
+    /// The `chromaticities` attribute names the CIE XYZ primaries: the pixels are X, Y, Z.
+    pub xyz: bool,
     /// `whiteLuminance` attribute (cd/m² of RGB 1,1,1).
     pub white_luminance: Option<f32>,
     /// Compression of the part read.
@@ -41,12 +58,18 @@ pub struct Exr {
     pub tiled: bool,
     /// Channels of the part read, in file order.
     pub channels: Vec<String>,
-    /// The channels used as R, G, B (or Y).
+    /// The channels used as R, G, B, as Y, or as Y, RY, BY.
     pub used: Vec<String>,
+    /// The pixels were reconstructed from luminance and subsampled chroma.
+    pub luminance_chroma: bool,
     /// Names of all parts (`""` where a part has no name).
     pub parts: Vec<String>,
     /// Index of the part read.
     pub part: usize,
+    /// Views of the file: its `multiView` list, then the `view` attributes of its parts; empty if none.
+    pub views: Vec<String>,
+    /// The view read, where the file has views.
+    pub view: Option<String>,
     /// Data window (x, y, width, height).
     pub data_window: Window,
     /// Display window (x, y, width, height).
@@ -61,66 +84,298 @@ fn exr_error(e: exr::error::Error) -> ErrorKind {
     }
 }
 
-/// The channel names to use as R, G, B (or a lone Y): unprefixed first, else the first `prefix.R/G/B` group.
-fn pick_channels(names: &[String]) -> Option<Vec<String>> {
+/// The channels a picture is made of.
+#[derive(Clone, Debug, PartialEq)]
+enum Pick {
+    /// R, G, B.
+    Rgb([String; 3]),
+    /// Luminance only.
+    Grey(String),
+    /// Luminance and chroma: Y with RY and/or BY.
+    Yc { y: String, ry: Option<String>, by: Option<String> },
+}
+
+impl Pick {
+    fn names(&self) -> Vec<String> {
+        match self {
+            Pick::Rgb(c) => c.to_vec(),
+            Pick::Grey(y) => vec![y.clone()],
+            Pick::Yc { y, ry, by } => [Some(y), ry.as_ref(), by.as_ref()].into_iter().flatten().cloned().collect(),
+        }
+    }
+}
+
+/// The channels to use: unprefixed R, G, B first, else the first `prefix.R/G/B` group, else a Y (with RY/BY of the
+/// same prefix, if any: OpenEXR's `rgbaChannels` takes either as chroma), unprefixed first.
+fn pick_channels(names: &[String]) -> Option<Pick> {
     let has = |n: &str| names.iter().any(|c| c == n);
     if has("R") && has("G") && has("B") {
-        return Some(vec!["R".into(), "G".into(), "B".into()]);
+        return Some(Pick::Rgb(["R".into(), "G".into(), "B".into()]));
     }
     for c in names {
         if let Some(prefix) = c.strip_suffix(".R") {
             let group = ["R", "G", "B"].map(|s| format!("{prefix}.{s}"));
             if group.iter().all(|g| has(g)) {
-                return Some(group.to_vec());
+                return Some(Pick::Rgb(group));
             }
         }
     }
-    if has("Y") {
-        return Some(vec!["Y".into()]);
-    }
-    names.iter().find(|c| c.ends_with(".Y")).map(|c| vec![c.clone()])
+    let luminance = |prefix: &str| {
+        let name = |s: &str| Some(format!("{prefix}{s}")).filter(|n| has(n));
+        let y = name("Y")?;
+        Some(match (name("RY"), name("BY")) {
+            (None, None) => Pick::Grey(y),
+            (ry, by) => Pick::Yc { y, ry, by },
+        })
+    };
+    luminance("")
+        .or_else(|| names.iter().find_map(|c| c.strip_suffix(".Y").and_then(|prefix| luminance(&format!("{prefix}.")))))
 }
 
-/// Decode one part of an OpenEXR file: `part` by name, else the first part with RGB or Y channels.
-pub fn decode(path: &Path, part: Option<&str>, crop: Crop, limits: &Limits) -> std::result::Result<Exr, ErrorKind> {
+/// The view a channel belongs to, by OpenEXR's rule (`viewFromChannelName`, `ImfMultiView.cpp`): a name without a
+/// period belongs to the default view (the first); otherwise its next-to-last component names the view if it is
+/// one of them, and the channel belongs to no view if not.
+fn channel_view<'v>(name: &str, views: &'v [String]) -> Option<&'v str> {
+    let parts: Vec<&str> = name.split('.').collect();
+    match parts.as_slice() {
+        [_] => views.first().map(String::as_str),
+        [.., view, _] => views.iter().find(|v| v == view).map(String::as_str),
+        [] => None,
+    }
+}
+
+/// A channel's name without its view component: `left.R` → `R`, `forward.left.u` → `forward.u`.
+fn without_view(name: &str, view: &str) -> String {
+    let mut parts: Vec<&str> = name.split('.').collect();
+    if parts.len() >= 2 && parts[parts.len() - 2] == view {
+        parts.remove(parts.len() - 2);
+    }
+    parts.join(".")
+}
+
+fn names(h: &Header) -> Vec<String> {
+    h.channels.list.iter().map(|c| c.name.to_string()).collect()
+}
+
+fn multi_view(h: &Header) -> Option<Vec<String>> {
+    let v: Vec<String> = h.own_attributes.multi_view_names.as_ref()?.iter().map(|t| t.to_string()).collect();
+    (!v.is_empty()).then_some(v)
+}
+
+/// What to read of one part for `view` (`None`: the part's default view): the view read and the channels, as
+/// (name without the view, name in the file) pairs.
+fn view_channels(h: &Header, view: Option<&str>) -> (Option<String>, Vec<(String, String)>) {
+    let all = names(h);
+    match multi_view(h) {
+        Some(views) => {
+            let v = view.map(str::to_string).unwrap_or_else(|| views[0].clone());
+            let chosen = all
+                .iter()
+                .filter(|n| channel_view(n, &views) == Some(v.as_str()))
+                .map(|n| (without_view(n, &v), n.clone()));
+            (Some(v.clone()), chosen.collect())
+        }
+        None => (
+            h.own_attributes.view_name.as_ref().map(|t| t.to_string()),
+            all.into_iter().map(|n| (n.clone(), n)).collect(),
+        ),
+    }
+}
+
+/// The channels of `h` to use for `view`, with their names in the file.
+fn pick_for_view(h: &Header, view: Option<&str>) -> (Option<String>, Option<Pick>) {
+    let (v, pairs) = view_channels(h, view);
+    let short: Vec<String> = pairs.iter().map(|p| p.0.clone()).collect();
+    let full = |s: &String| pairs.iter().find(|p| &p.0 == s).map(|p| p.1.clone()).unwrap_or_default();
+    let pick = pick_channels(&short).map(|p| match p {
+        Pick::Rgb(c) => Pick::Rgb(c.each_ref().map(full)),
+        Pick::Grey(y) => Pick::Grey(full(&y)),
+        Pick::Yc { y, ry, by } => Pick::Yc { y: full(&y), ry: ry.as_ref().map(full), by: by.as_ref().map(full) },
+    });
+    (v, pick)
+}
+
+/// Whether part `h` holds `view`: in its `multiView` list, or as its `view` attribute.
+fn holds_view(h: &Header, view: &str) -> bool {
+    match multi_view(h) {
+        Some(views) => views.iter().any(|v| v == view),
+        None => h.own_attributes.view_name.as_ref().is_some_and(|v| v == view),
+    }
+}
+
+/// All views of the file, in order of appearance.
+fn all_views(meta: &MetaData) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for h in &meta.headers {
+        let own = h.own_attributes.view_name.as_ref().map(|t| vec![t.to_string()]);
+        for v in multi_view(h).or(own).unwrap_or_default() {
+            if !out.contains(&v) {
+                out.push(v);
+            }
+        }
+    }
+    out
+}
+
+/// The part to read and its channels: `part` by name, else for `view` the first part that holds it, else the first
+/// part with RGB, Y or luminance/chroma channels that is not deep.
+fn choose(
+    meta: &MetaData,
+    parts: &[String],
+    part: Option<&str>,
+    view: Option<&str>,
+) -> std::result::Result<(usize, Option<String>, Pick), ErrorKind> {
+    let views = all_views(meta);
+    let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
+    if let Some(v) = view {
+        if !views.iter().any(|x| x == v) {
+            return Err(invalid(format!("no view named '{v}' (views: {})", list(&views))));
+        }
+    }
+    let deep = |i: usize| ErrorKind::Unsupported(format!("deep data (part {i} '{}')", parts[i]));
+    let no_channels = |i: usize, h: &Header| {
+        ErrorKind::Unsupported(format!("part {i} has no R, G, B or Y channels ({})", names(h).join(",")))
+    };
+    if let Some(p) = part {
+        let i = parts
+            .iter()
+            .position(|n| n == p)
+            .ok_or_else(|| invalid(format!("no part named '{p}' (parts: {})", parts.join(", "))))?;
+        let h = &meta.headers[i];
+        if let Some(v) = view.filter(|v| !holds_view(h, v)) {
+            return Err(invalid(format!("part '{p}' does not hold view '{v}'")));
+        }
+        if h.deep {
+            return Err(deep(i));
+        }
+        let (v, pick) = pick_for_view(h, view);
+        return Ok((i, v, pick.ok_or_else(|| no_channels(i, h))?));
+    }
+    let candidates: Vec<usize> =
+        (0..meta.headers.len()).filter(|&i| view.is_none_or(|v| holds_view(&meta.headers[i], v))).collect();
+    let readable = |i: &usize| pick_for_view(&meta.headers[*i], view).1.is_some();
+    match candidates.iter().find(|i| !meta.headers[**i].deep && readable(i)) {
+        Some(&i) => {
+            let (v, pick) = pick_for_view(&meta.headers[i], view);
+            Ok((i, v, pick.ok_or_else(|| no_channels(i, &meta.headers[i]))?))
+        }
+        None => Err(match candidates.iter().find(|i| readable(i)) {
+            Some(&i) => deep(i),
+            None => ErrorKind::Unsupported("no part with R, G, B or Y channels".into()),
+        }),
+    }
+}
+
+/// What to read: the part by name, the view by name, and the window.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Select<'a> {
+    /// The part, by name (default: the first with RGB or Y channels, of `view` if given).
+    pub part: Option<&'a str>,
+    /// The view, by name (default: the part's default view).
+    pub view: Option<&'a str>,
+    /// Display or data window.
+    pub crop: Crop,
+}
+
+/// Decode one part of an OpenEXR file (see [`Select`]).
+pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Result<Exr, ErrorKind> {
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(exr_error)?;
-    let names =
-        |h: &exr::meta::header::Header| -> Vec<String> { h.channels.list.iter().map(|c| c.name.to_string()).collect() };
     let parts: Vec<String> = meta
         .headers
         .iter()
         .map(|h| h.own_attributes.layer_name.as_ref().map(|t| t.to_string()).unwrap_or_default())
         .collect();
-    let index = match part {
-        Some(p) => parts
-            .iter()
-            .position(|n| n == p)
-            .ok_or_else(|| invalid(format!("no part named '{p}' (parts: {})", parts.join(", "))))?,
-        None => meta
-            .headers
-            .iter()
-            .position(|h| !h.deep && pick_channels(&names(h)).is_some())
-            .ok_or_else(|| ErrorKind::Unsupported("no part with R, G, B or Y channels".into()))?,
-    };
+    let (index, view, pick) = choose(&meta, &parts, select.part, select.view)?;
     let header = &meta.headers[index];
-    if header.deep {
-        return Err(ErrorKind::Unsupported("deep data".into()));
-    }
-    let channels = names(header);
-    let used = pick_channels(&channels)
-        .ok_or_else(|| ErrorKind::Unsupported(format!("part has no R, G, B or Y channels ({})", channels.join(","))))?;
-    if header.channels.list.iter().any(|c| c.sampling != Vec2(1, 1)) {
-        return Err(ErrorKind::Unsupported("luminance/chroma images (subsampled RY/BY channels)".into()));
-    }
     for h in meta.headers.iter() {
         limits.check(h.layer_size.width(), h.layer_size.height(), h.channels.list.len())?;
     }
     let dw = header.shared_attributes.display_window;
     limits.check(dw.size.width(), dw.size.height(), 3)?;
+
+    let (lw, lh) = (header.layer_size.width(), header.layer_size.height());
+    let chroma = header.shared_attributes.chromaticities;
+    let (data, used, luminance_chroma) = if scanline::is_subsampled(header) {
+        let (rgb, yc) = read_subsampled(path, &meta, index, &pick, chroma)?;
+        (rgb, pick.names(), yc)
+    } else {
+        // Full-resolution luminance with chroma is not what OpenEXR writes; its luminance is read as grey.
+        let pick = match pick {
+            Pick::Yc { y, .. } => Pick::Grey(y),
+            p => p,
+        };
+        (read_with_exr(path, &meta, index, &pick)?, pick.names(), false)
+    };
+    if data.len() != lw * lh {
+        return Err(invalid("channel sample count does not match the data window"));
+    }
+
+    let origin = header.own_attributes.layer_position;
+    let display_window = (dw.position.x(), dw.position.y(), dw.size.width(), dw.size.height());
+    let data_window = (origin.x(), origin.y(), lw, lh);
+    let (width, height, pixels) = if select.crop == Crop::Data || display_window == data_window {
+        (lw, lh, data)
+    } else {
+        let (dx, dy, w, h) = display_window;
+        if w == 0 || h == 0 {
+            return Err(invalid("empty display window"));
+        }
+        let mut px = vec![[0.0f32; 3]; w * h];
+        for y in 0..lh {
+            let ty = i64::from(origin.y()) + y as i64 - i64::from(dy);
+            if !(0..h as i64).contains(&ty) {
+                continue;
+            }
+            for x in 0..lw {
+                let tx = i64::from(origin.x()) + x as i64 - i64::from(dx);
+                if (0..w as i64).contains(&tx) {
+                    px[ty as usize * w + tx as usize] = data[y * lw + x];
+                }
+            }
+        }
+        (w, h, px)
+    };
+    let chromaticities = chroma.map(|c| Chromaticities {
+        red: [c.red.x().into(), c.red.y().into()],
+        green: [c.green.x().into(), c.green.y().into()],
+        blue: [c.blue.x().into(), c.blue.y().into()],
+        white: [c.white.x().into(), c.white.y().into()],
+    });
+    let xyz = chromaticities.is_some_and(|c| {
+        let near = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4;
+        near(c.red, [1.0, 0.0]) && near(c.green, [0.0, 1.0]) && near(c.blue, [0.0, 0.0])
+    });
+    Ok(Exr {
+        width,
+        height,
+        pixels,
+        chromaticities: chromaticities.filter(|c| !xyz && c.is_valid()),
+        xyz,
+        white_luminance: header.own_attributes.white_luminance,
+        compression: header.compression.to_string(),
+        tiled: matches!(header.blocks, BlockDescription::Tiles(_)),
+        channels: names(header),
+        used,
+        luminance_chroma,
+        parts,
+        part: index,
+        views: all_views(&meta),
+        view,
+        data_window,
+        display_window,
+    })
+}
+
+/// Data-window RGB of part `index` through the `exr` crate's reader.
+fn read_with_exr(
+    path: &Path,
+    meta: &MetaData,
+    index: usize,
+    pick: &Pick,
+) -> std::result::Result<Vec<[f32; 3]>, ErrorKind> {
     if meta.headers.iter().any(|h| h.deep) {
         return Err(ErrorKind::Unsupported("multi-part files with deep parts".into()));
     }
-
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -130,76 +385,88 @@ pub fn decode(path: &Path, part: Option<&str>, crop: Crop, limits: &Limits) -> s
         .from_file(path)
         .map_err(exr_error)?;
     let layer = image.layer_data.get(index).ok_or_else(|| invalid("part missing after decoding"))?;
-    let (lw, lh) = (layer.size.width(), layer.size.height());
-    let origin = layer.attributes.layer_position;
-    let samples: Vec<Vec<f32>> = used
+    let samples: Vec<Vec<f32>> = pick
+        .names()
         .iter()
         .map(|n| {
             layer
                 .channel_data
                 .list
                 .iter()
-                .find(|c| c.name.to_string() == *n)
+                .find(|c| c.name == *n.as_str())
                 .map(|c| c.sample_data.values_as_f32().collect::<Vec<f32>>())
                 .ok_or_else(|| invalid(format!("channel {n} missing after decoding")))
         })
         .collect::<std::result::Result<_, _>>()?;
-    if samples.iter().any(|s| s.len() != lw * lh) {
+    let n = layer.size.area();
+    if samples.iter().any(|s| s.len() != n) {
         return Err(invalid("channel sample count does not match the data window"));
     }
-    let sample = |i: usize| -> [f32; 3] {
-        if samples.len() == 3 {
-            [samples[0][i], samples[1][i], samples[2][i]]
-        } else {
-            [samples[0][i]; 3]
-        }
-    };
-    let display_window = (dw.position.x(), dw.position.y(), dw.size.width(), dw.size.height());
-    let data_window = (origin.x(), origin.y(), lw, lh);
-    let (width, height, pixels) = match crop {
-        Crop::Data => (lw, lh, (0..lw * lh).map(sample).collect()),
-        Crop::Display => {
-            let (dx, dy, w, h) = display_window;
-            if w == 0 || h == 0 {
-                return Err(invalid("empty display window"));
-            }
-            let mut px = vec![[0.0f32; 3]; w * h];
-            for y in 0..lh {
-                let ty = i64::from(origin.y()) + y as i64 - i64::from(dy);
-                if !(0..h as i64).contains(&ty) {
-                    continue;
+    Ok((0..n)
+        .map(|i| if samples.len() == 3 { [samples[0][i], samples[1][i], samples[2][i]] } else { [samples[0][i]; 3] })
+        .collect())
+}
+
+/// Data-window RGB of a scan-line part with subsampled channels, through [`scanline`]; luminance/chroma is
+/// reconstructed by [`yca`]. Returns whether it was.
+fn read_subsampled(
+    path: &Path,
+    meta: &MetaData,
+    index: usize,
+    pick: &Pick,
+    chroma: Option<exr::meta::attribute::Chromaticities>,
+) -> std::result::Result<(Vec<[f32; 3]>, bool), ErrorKind> {
+    let header = &meta.headers[index];
+    let list = &header.channels.list;
+    let find = |n: &str| list.iter().position(|c| c.name == *n).ok_or_else(|| invalid(format!("no channel {n}")));
+    let sampling = |i: usize| (list[i].sampling.x(), list[i].sampling.y());
+    match pick {
+        Pick::Yc { y, ry, by } => {
+            let y = find(y)?;
+            let chroma_channels: Vec<usize> =
+                [ry, by].iter().flat_map(|c| c.as_deref().map(find)).collect::<std::result::Result<_, _>>()?;
+            for &i in std::iter::once(&y).chain(&chroma_channels) {
+                let want = if i == y { (1, 1) } else { (2, 2) };
+                if sampling(i) != want {
+                    let (sx, sy) = sampling(i);
+                    return Err(ErrorKind::Unsupported(format!(
+                        "luminance/chroma with {} sampled {sx}x{sy} (only Y at 1x1 with RY, BY at 2x2 is read)",
+                        list[i].name
+                    )));
                 }
-                for x in 0..lw {
-                    let tx = i64::from(origin.x()) + x as i64 - i64::from(dx);
-                    if (0..w as i64).contains(&tx) {
-                        px[ty as usize * w + tx as usize] = sample(y * lw + x);
-                    }
-                }
             }
-            (w, h, px)
+            let yw = match chroma {
+                Some(c) => yca::luminance_weights([c.red, c.green, c.blue, c.white].map(|v| [v.x(), v.y()]))
+                    .ok_or_else(|| invalid("OpenEXR: chromaticities give no luminance weights"))?,
+                None => yca::luminance_weights([[0.64, 0.33], [0.30, 0.60], [0.15, 0.06], [0.3127, 0.3290]])
+                    .ok_or_else(|| invalid("Rec. 709 luminance weights"))?,
+            };
+            let wanted: Vec<usize> = std::iter::once(y).chain(chroma_channels.iter().copied()).collect();
+            let mut s = scanline::read(path, meta, index, &wanted)?.into_iter();
+            let luminance = s.next().ok_or_else(|| invalid("no luminance"))?;
+            let (w, h) = (luminance.width, luminance.height);
+            let zeros = || vec![0.0f32; (w / 2) * (h / 2)];
+            // A missing RY or BY reads as 0, OpenEXR's fill value for them.
+            let mut next =
+                |present: bool| if present { s.next().map(|c| c.values).unwrap_or_else(zeros) } else { zeros() };
+            let (ry, by) = (next(ry.is_some()), next(by.is_some()));
+            Ok((yca::to_rgb(w, h, &luminance.values, &ry, &by, yw), true))
         }
-    };
-    let chromaticities = image.attributes.chromaticities.map(|c| Chromaticities {
-        red: [c.red.x().into(), c.red.y().into()],
-        green: [c.green.x().into(), c.green.y().into()],
-        blue: [c.blue.x().into(), c.blue.y().into()],
-        white: [c.white.x().into(), c.white.y().into()],
-    });
-    Ok(Exr {
-        width,
-        height,
-        pixels,
-        chromaticities: chromaticities.filter(Chromaticities::is_valid),
-        white_luminance: layer.attributes.white_luminance,
-        compression: layer.encoding.compression.to_string(),
-        tiled: matches!(layer.encoding.blocks, Blocks::Tiles(_)),
-        channels,
-        used,
-        parts,
-        part: index,
-        data_window,
-        display_window,
-    })
+        Pick::Rgb(_) | Pick::Grey(_) => {
+            let wanted: Vec<usize> = pick.names().iter().map(|n| find(n)).collect::<std::result::Result<_, _>>()?;
+            if let Some(&i) = wanted.iter().find(|&&i| sampling(i) != (1, 1)) {
+                let (sx, sy) = sampling(i);
+                return Err(ErrorKind::Unsupported(format!(
+                    "OpenEXR channel {} sampled {sx}x{sy} (only luminance/chroma RY, BY are read subsampled)",
+                    list[i].name
+                )));
+            }
+            let s = scanline::read(path, meta, index, &wanted)?;
+            let n = header.layer_size.area();
+            let v = |k: usize, i: usize| s[k.min(s.len() - 1)].values[i];
+            Ok(((0..n).map(|i| [v(0, i), v(1, i), v(2, i)]).collect(), false))
+        }
+    }
 }
 
 /// Write named f32 channels (each `width * height` long) as one ZIP-compressed part, samples stored as `half`

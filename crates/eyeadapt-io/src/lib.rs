@@ -43,6 +43,8 @@ use std::path::Path;
 pub struct ReadOptions {
     /// OpenEXR part to read, by name.
     pub part: Option<String>,
+    /// OpenEXR view to read, by name (multi-view files; default: the default view).
+    pub view: Option<String>,
     /// OpenEXR: display window or data window.
     pub crop: Crop,
     /// Size limits.
@@ -84,6 +86,10 @@ pub struct ImageInfo {
     pub parts: Vec<String>,
     /// OpenEXR: index of the part read.
     pub part: Option<usize>,
+    /// OpenEXR: the file's views (its `multiView` list and the `view` attributes of its parts), empty if none.
+    pub views: Vec<String>,
+    /// OpenEXR: the view read, where the file has views.
+    pub view: Option<String>,
     /// OpenEXR: data window and display window (x, y, width, height).
     pub windows: Option<(exr::Window, exr::Window)>,
     /// Samples replaced by the sanitizing policy.
@@ -143,7 +149,8 @@ struct Raw {
     pixels: Vec<[f32; 3]>,
     primaries: Option<Chromaticities>,
     primaries_note: &'static str,
-    xyz: bool,
+    /// The pixels are CIE XYZ, and where that was said.
+    xyz: Option<&'static str>,
     info: ImageInfo,
 }
 
@@ -156,6 +163,8 @@ fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result
         calibration: FileCalibration::default(),
         parts: Vec::new(),
         part: None,
+        views: Vec::new(),
+        view: None,
         windows: None,
         sanitized: Sanitized::default(),
     };
@@ -174,7 +183,7 @@ fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result
                 pixels: r.pixels,
                 primaries: r.primaries,
                 primaries_note: note,
-                xyz: r.xyz,
+                xyz: r.xyz.then_some("RGBE xyze"),
                 info,
             }
         }
@@ -197,20 +206,26 @@ fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result
                 pixels: p.pixels,
                 primaries: None,
                 primaries_note: "",
-                xyz: false,
+                xyz: None,
                 info,
             }
         }
         Kind::Exr => {
-            let e = exr::decode(path, options.part.as_deref(), options.crop, &options.limits)?;
+            let select =
+                exr::Select { part: options.part.as_deref(), view: options.view.as_deref(), crop: options.crop };
+            let e = exr::decode(path, select, &options.limits)?;
             info.format = format!("OpenEXR ({}{})", e.compression, if e.tiled { ", tiled" } else { "" });
             info.calibration.exr_white_luminance = e.white_luminance;
             info.channels = e.channels.clone();
-            if e.used.len() == 1 {
+            if e.luminance_chroma {
+                info.format.push_str(&format!(", luminance/chroma from {}", e.used.join(",")));
+            } else if e.used.len() == 1 {
                 info.format.push_str(&format!(", grey from {}", e.used[0]));
             }
             info.parts = e.parts.clone();
             info.part = Some(e.part);
+            info.views = e.views.clone();
+            info.view = e.view.clone();
             info.windows = Some((e.data_window, e.display_window));
             Raw {
                 width: e.width,
@@ -218,7 +233,7 @@ fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result
                 pixels: e.pixels,
                 primaries: e.chromaticities,
                 primaries_note: "",
-                xyz: false,
+                xyz: e.xyz.then_some("OpenEXR chromaticities"),
                 info,
             }
         }
@@ -242,9 +257,11 @@ fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
             *v = 0.0;
         }
     }
-    let (matrix, source) = if raw.xyz {
+    let (matrix, source) = if let Some(said) = raw.xyz {
+        // CIE XYZ to the working space without a white adaptation: XYZ's equal-energy "white" (1, 1, 1) is a
+        // property of the encoding, not of the scene (OpenEXR's XYZ.exr and Rec709.exr agree this way).
         let m = Chromaticities::REC709.rgb_to_xyz().and_then(|m| colour::invert(&m));
-        (m, "CIE XYZ (RGBE xyze)".to_string())
+        (m, format!("CIE XYZ ({said})"))
     } else {
         match raw.primaries {
             Some(c) => (c.to_working_space(), "file".to_string()),

@@ -25,19 +25,9 @@ pub fn stills() -> Vec<PathBuf> {
     v
 }
 
-/// The first `n` stills this version reads, as strings for a command line.
+/// The first `n` stills, as strings for a command line.
 pub fn readable_stills(n: usize) -> Vec<String> {
-    stills()
-        .into_iter()
-        .filter(|p| !is_luminance_chroma(&p.to_string_lossy()))
-        .take(n)
-        .map(|p| p.display().to_string())
-        .collect()
-}
-
-/// Luminance/chroma EXRs, which this version reports as not supported yet.
-pub fn is_luminance_chroma(name: &str) -> bool {
-    ["CrissyField", "Flowers", "MtTamNorth", "StarField", "office_comp_b44.exr"].iter().any(|n| name.contains(n))
+    stills().into_iter().take(n).map(|p| p.display().to_string()).collect()
 }
 
 /// Box-downsample by an integer factor.
