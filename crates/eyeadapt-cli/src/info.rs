@@ -17,6 +17,8 @@ struct Report {
     channels: Vec<String>,
     parts: Vec<String>,
     part: Option<usize>,
+    views: Vec<String>,
+    view: Option<String>,
     data_window: Option<[i64; 4]>,
     display_window: Option<[i64; 4]>,
     primaries: String,
@@ -59,6 +61,8 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
         channels: info.channels.clone(),
         parts: info.parts.clone(),
         part: info.part,
+        views: info.views.clone(),
+        view: info.view.clone(),
         data_window: info.windows.map(|w| win(w.0)),
         display_window: info.windows.map(|w| win(w.1)),
         primaries: info.primaries_source.clone(),
@@ -82,7 +86,12 @@ fn print_text(r: &Report) {
     println!("  size         {}x{}", r.width, r.height);
     println!("  channels     {}", r.channels.join(","));
     if r.parts.len() > 1 {
-        println!("  parts        {} (read: {})", r.parts.join(", "), r.part.unwrap_or(0));
+        let part = r.part.unwrap_or(0);
+        let name = r.parts.get(part).filter(|n| !n.is_empty()).map(|n| format!(" '{n}'")).unwrap_or_default();
+        println!("  parts        {} (read: {part}{name})", r.parts.join(", "));
+    }
+    if !r.views.is_empty() {
+        println!("  views        {} (read: {})", r.views.join(", "), r.view.as_deref().unwrap_or("none"));
     }
     if let (Some(d), Some(w)) = (r.data_window, r.display_window) {
         println!("  windows      data {d:?}, display {w:?} (x, y, w, h)");

@@ -1,4 +1,5 @@
-//! Readers on the unusual files of `../shared/data/edge`: orientations, PFM variants, windows, multi-part.
+//! Readers on the unusual files of `../shared/data`: orientations, PFM variants, windows, multi-part, luminance/chroma,
+//! multi-view (through the library and, for views, the binary).
 
 mod common;
 
@@ -193,4 +194,98 @@ fn luminance_chroma_stills_decode_to_plausible_colour_pictures() {
             / px.len() as f64;
         assert!((0.02..0.9).contains(&saturation), "{name}: mean saturation {saturation:.3}: colour, not grey");
     }
+}
+
+fn exr_view(path: &std::path::Path, view: Option<&str>) -> eyeadapt_io::Result<eyeadapt_io::HdrImage> {
+    read(path, &ReadOptions { view: view.map(String::from), ..Default::default() })
+}
+
+#[test]
+fn exr_single_part_views_follow_the_multiview_attribute() {
+    let stills = common::data_dir().join("stills/exr");
+    // Fog.exr: multiView [left, right]; Y belongs to the default view (the first), right.Y to the other.
+    let fog = stills.join("Fog.exr");
+    let left = exr_view(&fog, None).unwrap();
+    assert_eq!(left.info.views, ["left", "right"]);
+    assert_eq!(left.info.view.as_deref(), Some("left"));
+    assert!(left.info.format.ends_with("grey from Y"), "{}", left.info.format);
+    let right = exr_view(&fog, Some("right")).unwrap();
+    assert_eq!(right.info.view.as_deref(), Some("right"));
+    assert!(right.info.format.ends_with("grey from right.Y"), "{}", right.info.format);
+    assert_ne!(left.frame, right.frame, "two eyes, two pictures");
+    assert_eq!(exr_view(&fog, Some("left")).unwrap().frame, left.frame);
+    // Adjuster.exr: [center, left, right], unprefixed R, G, B in the center view.
+    let adjuster = stills.join("Adjuster.exr");
+    let frames: Vec<_> = [None, Some("center"), Some("left"), Some("right")]
+        .map(|v| exr_view(&adjuster, v).unwrap())
+        .into_iter()
+        .map(|i| (i.info.view.clone().unwrap(), i.frame))
+        .collect();
+    assert_eq!(frames[0], frames[1], "the default view is the first");
+    assert!(frames[1].1 != frames[2].1 && frames[2].1 != frames[3].1, "three different pictures");
+    // The beachball sequence: [right, left]; left.R, forward.left.u ... belong to left, disparityL.x to no view.
+    let beachball = common::data_dir().join("sequences/beachball_singlepart/singlepart.0001.exr");
+    let b = exr_view(&beachball, Some("left")).unwrap();
+    assert_eq!((b.info.views.clone(), b.info.view.as_deref()), (vec!["right".into(), "left".into()], Some("left")));
+    assert_ne!(b.frame, exr_view(&beachball, None).unwrap().frame);
+}
+
+#[test]
+fn exr_multi_part_views_follow_the_parts_view_attribute() {
+    let path = edge("exr_multipart_sequence/multipart.0001.exr");
+    let default = exr_view(&path, None).unwrap();
+    assert_eq!(default.info.views, ["right", "left"]);
+    assert_eq!((default.info.part, default.info.view.as_deref()), (Some(0), Some("right")), "the first RGB part");
+    let left = exr_view(&path, Some("left")).unwrap();
+    assert_eq!(
+        (left.info.parts[left.info.part.unwrap()].as_str(), left.info.view.as_deref()),
+        ("rgba_left", Some("left"))
+    );
+    let by_name = read(&path, &ReadOptions { part: Some("rgba_left".into()), ..Default::default() }).unwrap();
+    assert_eq!(by_name.frame, left.frame);
+    let both = ReadOptions { part: Some("rgba_left".into()), view: Some("right".into()), ..Default::default() };
+    let err = read(&path, &both).unwrap_err().to_string();
+    assert!(err.contains("part 'rgba_left' does not hold view 'right'"), "{err}");
+}
+
+#[test]
+fn unknown_views_are_listed_and_deep_views_refused() {
+    let err = exr_view(&common::data_dir().join("stills/exr/Fog.exr"), Some("centre")).unwrap_err().to_string();
+    assert!(err.ends_with("no view named 'centre' (views: left, right)"), "{err}");
+    let err = exr_view(&common::data_dir().join("stills/exr/Desk.exr"), Some("left")).unwrap_err().to_string();
+    assert!(err.ends_with("no view named 'left' (views: none)"), "{err}");
+    // Two deep parts, rgba.left (view left) and rgba.right (view right).
+    let deep = edge("exr_layout/deep_Stereo_Trunks_multipart.exr");
+    for (view, part) in [(None, "part 0 'rgba.left'"), (Some("right"), "part 1 'rgba.right'")] {
+        let err = exr_view(&deep, view).unwrap_err();
+        assert!(matches!(err.kind, eyeadapt_io::ErrorKind::Unsupported(_)), "{err}");
+        assert!(err.to_string().ends_with(&format!("deep data ({part})")), "{err}");
+    }
+}
+
+#[test]
+fn info_lists_the_views_and_the_one_read_and_map_takes_view() {
+    let fog = common::data_dir().join("stills/exr/Fog.exr");
+    let fog = fog.to_str().unwrap();
+    let o = common::run(&["info", fog, "--view", "right"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && text.contains("  views        left, right (read: right)"), "{text}");
+    let o = common::run(&["info", "--json", fog]);
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json[0]["views"], serde_json::json!(["left", "right"]));
+    assert_eq!(json[0]["view"], "left");
+    let multipart = edge("exr_multipart_sequence/multipart.0001.exr");
+    let o = common::run(&["info", multipart.to_str().unwrap(), "--view", "left"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("(read: 4 'rgba_left')") && text.contains("(read: left)"), "{text}");
+
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("right.png");
+    let o = common::run(&["map", fog, "--view", "right", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success() && out.exists(), "{}", common::stderr(&o));
+    let o = common::run(&["map", fog, "--view", "centre", "-o", dir.path().join("x.png").to_str().unwrap()]);
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("Fog.exr") && err.contains("no view named 'centre' (views: left, right)"), "{err}");
 }
