@@ -232,7 +232,10 @@ fn choose(
             return Err(invalid(format!("no view named '{v}' (views: {})", list(&views))));
         }
     }
-    let deep = |i: usize| ErrorKind::Unsupported(format!("deep data (part {i} '{}')", parts[i]));
+    let deep = |i: usize| match parts[i].as_str() {
+        "" => ErrorKind::Unsupported(format!("deep data (part {i})")),
+        name => ErrorKind::Unsupported(format!("deep data (part {i} '{name}')")),
+    };
     let no_channels = |i: usize, h: &Header| {
         ErrorKind::Unsupported(format!("part {i} has no R, G, B or Y channels ({})", names(h).join(",")))
     };
