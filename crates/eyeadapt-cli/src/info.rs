@@ -80,38 +80,41 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
     })
 }
 
-fn print_text(r: &Report) {
-    println!("{}", r.file);
-    println!("  format       {}", r.format);
-    println!("  size         {}x{}", r.width, r.height);
-    println!("  channels     {}", r.channels.join(","));
+/// The text report of one file.
+fn text(r: &Report) -> String {
+    let mut lines = Vec::new();
+    lines.push(format!("{}", r.file));
+    lines.push(format!("  format       {}", r.format));
+    lines.push(format!("  size         {}x{}", r.width, r.height));
+    lines.push(format!("  channels     {}", r.channels.join(",")));
     if r.parts.len() > 1 {
         let part = r.part.unwrap_or(0);
         let name = r.parts.get(part).filter(|n| !n.is_empty()).map(|n| format!(" '{n}'")).unwrap_or_default();
-        println!("  parts        {} (read: {part}{name})", r.parts.join(", "));
+        lines.push(format!("  parts        {} (read: {part}{name})", r.parts.join(", ")));
     }
     if !r.views.is_empty() {
-        println!("  views        {} (read: {})", r.views.join(", "), r.view.as_deref().unwrap_or("none"));
+        lines.push(format!("  views        {} (read: {})", r.views.join(", "), r.view.as_deref().unwrap_or("none")));
     }
     if let (Some(d), Some(w)) = (r.data_window, r.display_window) {
-        println!("  windows      data {d:?}, display {w:?} (x, y, w, h)");
+        lines.push(format!("  windows      data {d:?}, display {w:?} (x, y, w, h)"));
     }
-    println!("  primaries    {}", r.primaries);
-    println!("  calibration  {} = {} cd/m² per unit", r.calibration, r.scale_cd_m2_per_unit);
-    println!(
+    lines.push(format!("  primaries    {}", r.primaries));
+    lines.push(format!("  calibration  {} = {} cd/m² per unit", r.calibration, r.scale_cd_m2_per_unit));
+    lines.push(format!(
         "  luminance    min {:.3e}  median {:.3e}  max {:.3e}  log-average {:.3e} cd/m²",
         r.luminance_min, r.luminance_median, r.luminance_max, r.log_average
-    );
-    println!("  range        {:.1} stops (p0.1-p99.9)", r.dynamic_range_stops);
-    println!(
+    ));
+    lines.push(format!("  range        {:.1} stops (p0.1-p99.9)", r.dynamic_range_stops));
+    lines.push(format!(
         "  pixels       scotopic {:.1}%  mesopic {:.1}%  photopic {:.1}%",
         100.0 * r.fraction_scotopic,
         100.0 * r.fraction_mesopic,
         100.0 * r.fraction_photopic
-    );
+    ));
     if r.replaced_samples > 0 {
-        println!("  replaced     {} NaN/Inf/negative samples", r.replaced_samples);
+        lines.push(format!("  replaced     {} NaN/Inf/negative samples", r.replaced_samples));
     }
+    lines.join("\n") + "\n"
 }
 
 /// Run `info`; returns the number of files that failed.
@@ -121,7 +124,7 @@ pub fn run(args: &InfoArgs) -> usize {
     for path in &args.input.inputs {
         match report(path, args) {
             Ok(r) if args.json => reports.push(r),
-            Ok(r) => print_text(&r),
+            Ok(r) => crate::stdout::print(&text(&r)),
             Err(e) => {
                 failed += 1;
                 eprintln!("error: {e:#}");
@@ -129,7 +132,7 @@ pub fn run(args: &InfoArgs) -> usize {
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&reports).expect("plain data serializes"));
+        crate::stdout::print(&(serde_json::to_string_pretty(&reports).expect("plain data serializes") + "\n"));
     }
     failed
 }

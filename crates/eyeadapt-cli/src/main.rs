@@ -10,6 +10,7 @@ mod plot;
 mod scene;
 mod sequence;
 mod simulate;
+mod stdout;
 mod timing;
 mod validate;
 mod video;
@@ -62,7 +63,7 @@ fn main() -> ExitCode {
 fn report<T: std::fmt::Display>(result: anyhow::Result<T>) -> ExitCode {
     match result {
         Ok(summary) => {
-            println!("{}", summary.to_string().trim_end());
+            stdout::print(&format!("{}\n", summary.to_string().trim_end()));
             ExitCode::SUCCESS
         }
         Err(e) => failure(&e),

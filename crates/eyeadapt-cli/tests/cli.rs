@@ -299,3 +299,25 @@ fn ctrl_c_stops_a_batch_after_the_current_file_and_says_what_was_written() {
         assert!(image::open(&p).is_ok(), "{} is complete", p.display());
     }
 }
+
+/// Regression: `eyeadapt info ... | head -1` panicked ("failed printing to stdout: Broken pipe") once the reader
+/// closed the pipe. It must end quietly with exit code 0.
+#[test]
+fn info_into_a_closed_pipe_ends_quietly() {
+    use std::io::{BufRead, BufReader};
+    let stills = common::readable_stills(12);
+    let mut child = Command::new(common::bin())
+        .arg("info")
+        .args(&stills)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap(); // then the pipe is dropped
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert!(!first.is_empty());
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.code(), Some(0), "{err}");
+}

@@ -2,7 +2,7 @@
 //! 8-bit sRGB output. Exact costs O(N sigma_s²), so the photographs are box-downsampled to about 200 px first
 //! (sigma_s stays 2% of the larger side, as by default); the grid is kept even where it would hand over to the exact
 //! filter. Measured on every still (2026-12-13, grid at 1.5 cells per sigma_s, sigma_g / 2 along ln I): p99 0 or 1,
-//! max 2 (bottles_piccante), mean at most 0.058 steps; at 2 cells per sigma_s: max 2, mean at most 0.054; at 1 cell:
+//! max 2 (bottles_piccante), mean at most 0.059 steps; at 2 cells per sigma_s: max 2, mean at most 0.054; at 1 cell:
 //! max 3 (dikhololo_night), mean up to 0.092.
 
 mod common;
