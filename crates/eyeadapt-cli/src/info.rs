@@ -83,7 +83,7 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
 /// The text report of one file.
 fn text(r: &Report) -> String {
     let mut lines = Vec::new();
-    lines.push(format!("{}", r.file));
+    lines.push(r.file.to_string());
     lines.push(format!("  format       {}", r.format));
     lines.push(format!("  size         {}x{}", r.width, r.height));
     lines.push(format!("  channels     {}", r.channels.join(",")));
