@@ -15,7 +15,7 @@ use crate::frame::Frame;
 use crate::local::{self, AdaptationMaps};
 use crate::photoreceptor::Receptor;
 use crate::temporal::{Direction, System, TimeCourse, MAX_ENERGY};
-use crate::{colour, schedule, Mapped, ModelError, StaticOperator};
+use crate::{colour, fastmath, schedule, Mapped, ModelError, StaticOperator};
 
 /// A change of target `sigma` larger than this (as |ln ratio|, about 5%) starts a new course.
 pub const RETARGET_TOLERANCE: f32 = 0.05;
@@ -55,7 +55,7 @@ impl Course {
         if self.sigma_in == self.sigma_fin {
             return self.sigma_fin;
         }
-        let log_ratio = f64::from((self.sigma_in / self.sigma_fin).log10().abs());
+        let log_ratio = f64::from(fastmath::ln(self.sigma_in / self.sigma_fin).abs() * std::f32::consts::LOG10_E);
         let elapsed = t - f64::from(self.start);
         if elapsed >= course.length(log_ratio) {
             return self.sigma_fin;

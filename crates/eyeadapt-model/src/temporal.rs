@@ -13,6 +13,19 @@
 //!   the rods within about 5 minutes after the 10-minute break, far faster than the Hecht, Haig and Chase (1937) rod
 //!   branch (about 0.2 log10 units a minute, 30-40 minutes in all).
 
+use crate::fastmath;
+
+/// `e^x` for the time courses, evaluated once per pixel and frame: [`fastmath::exp`] in f32 (within 2e-7 relative;
+/// below `e^-87` it gives `e^-87`, where every curve is 0 to far better than that).
+fn exp(x: f64) -> f64 {
+    f64::from(fastmath::exp(x as f32))
+}
+
+/// `ln x` for the time courses, [`fastmath::ln`] in f32 (`x` > 0).
+fn ln(x: f64) -> f64 {
+    f64::from(fastmath::ln(x as f32))
+}
+
 /// `tau_cone` of Table 1, s: the length of the cones' dark-adaptation curve.
 pub const TAU_CONE: f64 = 600.0;
 
@@ -72,8 +85,8 @@ fn paper_dark(t: f64, tau: f64, k: f64) -> f64 {
     if t >= tau {
         return 0.0;
     }
-    let end = (k / tau).exp();
-    ((k / t).exp() - end) / (k.exp() - end)
+    let end = exp(k / tau);
+    (exp(k / t) - end) / (exp(k) - end)
 }
 
 /// Eq. (15) normalised by Table 1: `1 - ln t / ln rho`; 1 before 1 s, 0 after `rho` (`K` cancels).
@@ -83,7 +96,7 @@ fn paper_light(t: f64, rho: f64) -> f64 {
     } else if t >= rho {
         0.0
     } else {
-        1.0 - t.ln() / rho.ln()
+        1.0 - ln(t) / rho.ln()
     }
 }
 
@@ -140,7 +153,7 @@ pub fn fitted_fraction(system: System, direction: Direction, t: f64, energy: f64
     let s = strength(energy);
     let lerp = |(a, b): (f64, f64)| a + (b - a) * s;
     match (direction, system) {
-        (Direction::Dark, System::Cone) => (-t / lerp(Fitted::CONE_TAU)).exp(),
+        (Direction::Dark, System::Cone) => exp(-t / lerp(Fitted::CONE_TAU)),
         (Direction::Dark, System::Rod) => {
             let delay = lerp(Fitted::ROD_DELAY);
             if t <= delay || log_ratio <= 0.0 {
@@ -148,12 +161,12 @@ pub fn fitted_fraction(system: System, direction: Direction, t: f64, energy: f64
             }
             // Remaining log distance: softplus(d0 - rate (t - delay)), scaled so that it is d0 at the delay.
             let e = Fitted::ROD_EASE;
-            let soft = |d: f64| e * (d / e).exp().ln_1p().max(d / e);
+            let soft = |d: f64| e * ln(1.0 + exp(d / e)).max(d / e);
             let remaining = soft(log_ratio - Fitted::ROD_RATE * (t - delay)) * log_ratio / soft(log_ratio);
             (remaining / log_ratio).clamp(0.0, 1.0)
         }
-        (Direction::Light, System::Cone) => 0.75 * (-t / 2.0).exp() + 0.25 * (-t / 30.0).exp(),
-        (Direction::Light, System::Rod) => 0.5 * (-t / 4.0).exp() + 0.5 * (-t / 40.0).exp(),
+        (Direction::Light, System::Cone) => 0.75 * exp(-t / 2.0) + 0.25 * exp(-t / 30.0),
+        (Direction::Light, System::Rod) => 0.5 * exp(-t / 4.0) + 0.5 * exp(-t / 40.0),
     }
 }
 
@@ -167,12 +180,15 @@ impl TimeCourse {
     }
 
     /// `sigma_t` between `sigma_in` and `sigma_fin` with `f` still to go: linear in sigma for the paper (Eq. 14,
-    /// 15), linear in `log sigma` for the fitted course.
+    /// 15), linear in `log sigma` for the fitted course (with [`crate::fastmath::powf`]).
     #[inline]
     pub fn interpolate(self, sigma_in: f32, sigma_fin: f32, f: f64) -> f32 {
         match self {
             Self::Paper => (f64::from(sigma_fin) + f * (f64::from(sigma_in) - f64::from(sigma_fin))) as f32,
-            Self::Fitted => (f64::from(sigma_fin) * (f64::from(sigma_in) / f64::from(sigma_fin)).powf(f)) as f32,
+            // The ends exactly (the fast power is within 1e-6 of them, not on them).
+            Self::Fitted if f >= 1.0 => sigma_in,
+            Self::Fitted if f <= 0.0 => sigma_fin,
+            Self::Fitted => sigma_fin * crate::fastmath::powf(sigma_in / sigma_fin, f as f32),
         }
     }
 
