@@ -388,7 +388,7 @@ fn read_with_exr(
         .from_file(path)
         .map_err(exr_error)?;
     let layer = image.layer_data.get(index).ok_or_else(|| invalid("part missing after decoding"))?;
-    let samples: Vec<Vec<f32>> = pick
+    let channels: Vec<&FlatSamples> = pick
         .names()
         .iter()
         .map(|n| {
@@ -397,17 +397,25 @@ fn read_with_exr(
                 .list
                 .iter()
                 .find(|c| c.name == *n.as_str())
-                .map(|c| c.sample_data.values_as_f32().collect::<Vec<f32>>())
+                .map(|c| &c.sample_data)
                 .ok_or_else(|| invalid(format!("channel {n} missing after decoding")))
         })
         .collect::<std::result::Result<_, _>>()?;
     let n = layer.size.area();
-    if samples.iter().any(|s| s.len() != n) {
+    if channels.iter().any(|c| c.len() != n) {
         return Err(invalid("channel sample count does not match the data window"));
     }
-    Ok((0..n)
-        .map(|i| if samples.len() == 3 { [samples[0][i], samples[1][i], samples[2][i]] } else { [samples[0][i]; 3] })
-        .collect())
+    // Straight into RGB pixels, without a buffer per channel in between.
+    let mut pixels = vec![[0.0f32; 3]; n];
+    for (k, samples) in channels.iter().enumerate() {
+        for (p, v) in pixels.iter_mut().zip(samples.values_as_f32()) {
+            p[k] = v;
+        }
+    }
+    if channels.len() == 1 {
+        pixels.iter_mut().for_each(|p| *p = [p[0]; 3]);
+    }
+    Ok(pixels)
 }
 
 /// Data-window RGB of a scan-line part with subsampled channels, through [`scanline`]; luminance/chroma is
