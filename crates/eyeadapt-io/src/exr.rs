@@ -369,53 +369,92 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
     })
 }
 
-/// Data-window RGB of part `index` through the `exr` crate's reader.
+/// Blocks decompressed at a time, per thread: enough to keep every thread busy, few enough that the blocks in memory
+/// stay a small part of the picture.
+const BLOCKS_PER_THREAD: usize = 4;
+
+/// Data-window RGB of part `index` through the `exr` crate's block layer. Chunks are read in file order, decompressed
+/// in parallel on the caller's rayon pool, and the lines of the wanted channels go straight into the pixels; tiled
+/// parts give their largest level. Not the crate's own parallel reader: it builds a thread pool for every file,
+/// which ignores `--threads`, aborts the process on a decoder panic (here the panic reaches [`crate::read`]'s
+/// `catch_unwind`) and goes on decompressing after an early error has returned (found by `fuzz/read`).
 fn read_with_exr(
     path: &Path,
     meta: &MetaData,
     index: usize,
     pick: &Pick,
 ) -> std::result::Result<Vec<[f32; 3]>, ErrorKind> {
+    use exr::block::chunk::Chunk;
+    use exr::block::UncompressedBlock;
+    use rayon::prelude::*;
+
     if meta.headers.iter().any(|h| h.deep) {
         return Err(ErrorKind::Unsupported("multi-part files with deep parts".into()));
     }
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .all_layers()
-        .all_attributes()
-        .from_file(path)
-        .map_err(exr_error)?;
-    let layer = image.layer_data.get(index).ok_or_else(|| invalid("part missing after decoding"))?;
-    let channels: Vec<&FlatSamples> = pick
+    let header = &meta.headers[index];
+    let list = &header.channels.list;
+    let wanted: Vec<usize> = pick
         .names()
         .iter()
-        .map(|n| {
-            layer
-                .channel_data
-                .list
-                .iter()
-                .find(|c| c.name == *n.as_str())
-                .map(|c| &c.sample_data)
-                .ok_or_else(|| invalid(format!("channel {n} missing after decoding")))
-        })
+        .map(|n| list.iter().position(|c| c.name == *n.as_str()).ok_or_else(|| invalid(format!("no channel {n}"))))
         .collect::<std::result::Result<_, _>>()?;
-    let n = layer.size.area();
-    if channels.iter().any(|c| c.len() != n) {
-        return Err(invalid("channel sample count does not match the data window"));
-    }
-    // Straight into RGB pixels, without a buffer per channel in between.
-    let mut pixels = vec![[0.0f32; 3]; n];
-    for (k, samples) in channels.iter().enumerate() {
-        for (p, v) in pixels.iter_mut().zip(samples.values_as_f32()) {
-            p[k] = v;
+    let (w, h) = (header.layer_size.width(), header.layer_size.height());
+    let file = std::io::BufReader::new(std::fs::File::open(path)?);
+    let reader = exr::block::read(file, false).map_err(exr_error)?;
+    let file_meta = reader.meta_data().clone();
+    let mut chunks = reader
+        .filter_chunks(false, |_, tile, block| block.layer == index && tile.level_index == Vec2(0, 0))
+        .map_err(exr_error)?;
+    let mut pixels = vec![[0.0f32; 3]; w * h];
+    let batch = BLOCKS_PER_THREAD * rayon::current_num_threads();
+    loop {
+        let compressed: Vec<Chunk> =
+            chunks.by_ref().take(batch).collect::<exr::error::Result<_>>().map_err(exr_error)?;
+        if compressed.is_empty() {
+            break;
+        }
+        let blocks: Vec<exr::error::Result<UncompressedBlock>> =
+            compressed.into_par_iter().map(|c| UncompressedBlock::decompress_chunk(c, &file_meta, false)).collect();
+        for block in blocks {
+            insert_block(&block.map_err(exr_error)?, header, &wanted, &mut pixels, (w, h))?;
         }
     }
-    if channels.len() == 1 {
+    if wanted.len() == 1 {
         pixels.iter_mut().for_each(|p| *p = [p[0]; 3]);
     }
     Ok(pixels)
+}
+
+/// Copy the lines of the `wanted` channels (R, G, B or one grey) of a decompressed block into `pixels`.
+fn insert_block(
+    block: &exr::block::UncompressedBlock,
+    header: &Header,
+    wanted: &[usize],
+    pixels: &mut [[f32; 3]],
+    (w, h): (usize, usize),
+) -> std::result::Result<(), ErrorKind> {
+    use exr::meta::attribute::SampleType;
+    for line in block.lines(&header.channels) {
+        let Some(k) = wanted.iter().position(|&c| c == line.location.channel) else { continue };
+        let (x0, y, n) = (line.location.position.x(), line.location.position.y(), line.location.sample_count);
+        if y >= h || x0 + n > w {
+            return Err(invalid("OpenEXR block outside the data window"));
+        }
+        let row = &mut pixels[y * w + x0..y * w + x0 + n];
+        let bytes = line.value;
+        match header.channels.list[line.location.channel].sample_type {
+            SampleType::F16 => row.iter_mut().zip(bytes.chunks_exact(2)).for_each(|(p, b)| {
+                p[k] = half::f16::from_ne_bytes([b[0], b[1]]).to_f32();
+            }),
+            SampleType::F32 => row.iter_mut().zip(bytes.chunks_exact(4)).for_each(|(p, b)| {
+                p[k] = f32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
+            }),
+            SampleType::U32 => row.iter_mut().zip(bytes.chunks_exact(4)).for_each(|(p, b)| {
+                p[k] = u32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as f32;
+            }),
+        }
+    }
+    Ok(())
 }
 
 /// Data-window RGB of a scan-line part with subsampled channels, through [`scanline`]; luminance/chroma is
@@ -501,4 +540,58 @@ pub fn encode<W: Write + Seek>(
     let attributes = LayerAttributes { white_luminance, ..LayerAttributes::default() };
     let layer = Layer::new((width, height), attributes, Encoding::SMALL_LOSSLESS, AnyChannels::sort(list));
     Image::from_layer(layer).write().non_parallel().to_buffered(out).map_err(exr_error)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn data(p: &str) -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(p)
+    }
+
+    #[test]
+    fn block_reader_matches_the_exr_crate_bit_for_bit() {
+        // Every compression, scan lines and tiles (mip- and rip-mapped: the largest level), a multi-part file.
+        let files = ["none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"]
+            .map(|c| format!("stills/exr_codecs/tahoe128_{c}.exr"))
+            .into_iter()
+            .filter(|f| data(f).exists())
+            .chain(["dwaa_v1", "dwab_v2", "rle"].map(|c| format!("stills/exr_codecs/office_comp_{c}.exr")))
+            .chain(
+                ["KernerEnvLatLong.exr", "Bonita.exr", "Garden.exr", "Cannon.exr"]
+                    .map(|f| format!("stills/exr/{f}"))
+                    .into_iter()
+                    .chain(["ColorCodedLevels.exr", "PeriodicPattern.exr"].map(|f| format!("edge/exr_layout/{f}")))
+                    .chain(["edge/exr_multipart_sequence/multipart.0001.exr".to_string()]),
+            );
+        let mut tiled = 0;
+        for f in files {
+            let path = data(&f);
+            let select = Select { crop: Crop::Data, ..Default::default() };
+            let ours = decode(&path, select, &Limits::default()).unwrap_or_else(|e| panic!("{f}: {e}"));
+            tiled += usize::from(ours.tiled);
+            let image = read()
+                .no_deep_data()
+                .largest_resolution_level()
+                .all_channels()
+                .all_layers()
+                .all_attributes()
+                .non_parallel()
+                .from_file(&path)
+                .unwrap();
+            let layer = &image.layer_data[ours.part];
+            for (k, name) in ours.used.iter().enumerate() {
+                let c = layer.channel_data.list.iter().find(|c| c.name == *name.as_str()).unwrap();
+                let theirs: Vec<f32> = c.sample_data.values_as_f32().collect();
+                let k = if ours.used.len() == 1 { 0 } else { k };
+                assert!(
+                    ours.pixels.iter().map(|p| p[k].to_bits()).eq(theirs.iter().map(|v| v.to_bits())),
+                    "{f}: channel {name}"
+                );
+            }
+        }
+        assert!(tiled >= 5, "tiled files covered: {tiled}");
+    }
 }
