@@ -46,28 +46,45 @@ pub enum SdrFormat {
 /// Pixels per parallel chunk of the quantisers.
 const CHUNK: usize = 16_384;
 
-/// sRGB codes with `top` as the largest, channel-interleaved, computed in parallel.
-fn quantize<T: Copy + Default + Send>(pixels: &[[f32; 3]], top: f32, code: fn(f32) -> T) -> Vec<T> {
+/// sRGB codes of every channel, channel-interleaved, computed in parallel.
+fn quantize<T: Copy + Default + Send>(pixels: &[[f32; 3]], code: impl Fn(f32) -> T + Sync) -> Vec<T> {
     let mut out = vec![T::default(); pixels.len() * 3];
     schedule::for_each_row(&mut out, 3 * CHUNK, |k, codes| {
         for (c, p) in codes.chunks_exact_mut(3).zip(&pixels[k * CHUNK..]) {
             for (c, &v) in c.iter_mut().zip(p) {
-                // Adding 0.5 and truncating rounds: the encoded value is never negative.
-                *c = code(srgb_encode(v) * top + 0.5);
+                *c = code(v);
             }
         }
     });
     out
 }
 
-/// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved.
+/// The linear values at which each 8-bit sRGB code begins: code `k` for `t[k - 1] <= v < t[k]`, the smallest f32
+/// at or above the decoded midpoint `(k - 0.5) / 255` (in f64), so that the codes are the exactly rounded ones.
+fn thresholds8() -> [f32; 255] {
+    std::array::from_fn(|k| {
+        let e = (k as f64 + 0.5) / 255.0;
+        let t = if e <= 0.040_45 { e / 12.92 } else { ((e + 0.055) / 1.055).powf(2.4) };
+        let t32 = t as f32;
+        if f64::from(t32) < t {
+            f32::from_bits(t32.to_bits() + 1)
+        } else {
+            t32
+        }
+    })
+}
+
+/// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved: a binary search of the code thresholds
+/// (NaN gives 0), no power function.
 pub fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
-    quantize(pixels, 255.0, |v| v as u8)
+    let t = thresholds8();
+    quantize(pixels, |v| t.partition_point(|&th| th <= v) as u8)
 }
 
 /// 16-bit sRGB codes of display-relative linear pixels, channel-interleaved.
 pub fn quantize16(pixels: &[[f32; 3]]) -> Vec<u16> {
-    quantize(pixels, 65535.0, |v| v as u16)
+    // Adding 0.5 and truncating rounds: the encoded value is never negative.
+    quantize(pixels, |v| (srgb_encode(v) * 65535.0 + 0.5) as u16)
 }
 
 fn image_error(e: image::ImageError) -> ErrorKind {
@@ -140,10 +157,10 @@ mod tests {
     fn fast_codes_match_the_exact_ones() {
         let values: Vec<f32> = (0..=2_000_000).map(|k| k as f32 / 2e6).chain([-1.0, 2.0, f32::NAN]).collect();
         let pixels: Vec<[f32; 3]> = values.iter().map(|&v| [v; 3]).collect();
-        // Measured: 10 of the 2,000,004 8-bit codes differ by one from the exact ones, 3,275 16-bit codes (f32
-        // arithmetic near a rounding boundary); none by more.
+        // Measured: no 8-bit code differs from the exact ones (thresholds; with the fast power 10 of 2,000,004
+        // did), 3,275 16-bit codes differ by one (f32 arithmetic near a rounding boundary); none by more.
         for (top, share, codes) in [
-            (255.0, 1e-5, quantize8(&pixels).iter().map(|&c| u32::from(c)).collect::<Vec<_>>()),
+            (255.0, 0.0, quantize8(&pixels).iter().map(|&c| u32::from(c)).collect::<Vec<_>>()),
             (65535.0, 5e-3, quantize16(&pixels).iter().map(|&c| u32::from(c)).collect()),
         ] {
             let mut differ = 0;
