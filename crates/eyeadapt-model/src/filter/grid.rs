@@ -105,13 +105,15 @@ impl AdaptationFilter for BilateralGrid {
             let (gz, tz) = cell((ln(v) - z_min) / cell_z, gz);
             (gz as u32, tz)
         });
-        let splatted = splat(values, &zs, w, h, &layout);
+        let (rows, _) = row_groups(h, &layout);
+        let (occupied, per_row) = occupancy(&zs, &grid_columns(w, &layout), &rows, w, &layout);
+        let splatted = splat(values, &zs, w, &layout, occupied, &per_row);
         // Spatial Gaussian in cells, narrowed by the splat and slice tents (variance 1/6 cell² each).
         let sigma_cells = kernel.sigma_s / layout.cell_px;
         let sigma_blur = (sigma_cells * sigma_cells - 1.0 / 3.0).max(0.25).sqrt();
         let grid = blur(splatted, &layout, kernel, &gaussian_taps(sigma_blur));
 
-        let out = slice(&grid, values, &zs, w, &layout);
+        let out = slice(&grid, values, &zs, w, &layout, &per_row);
         Plane::new(w, h, out).expect("same size as the input")
     }
 }
@@ -235,6 +237,11 @@ fn occupancy(zs: &[(u32, f32)], columns: &[(usize, f32)], rows: &[(usize, f32)],
     (spans, per_row)
 }
 
+/// Each pixel column's lower grid column and the weight of the upper one.
+fn grid_columns(w: usize, l: &Layout) -> Vec<(usize, f32)> {
+    (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect()
+}
+
 /// Splat one pixel row along x and `ln I` into the row buffer (its spans were marked by [`row_spans`]).
 fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[(u32, f32)], values: &[f32], gz_len: usize) {
     for ((&(gx, tx), &(gz, tz)), &v) in columns.iter().zip(zs).zip(values) {
@@ -253,10 +260,9 @@ fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[(u32, f32)], v
 /// pixel row is splatted along x and `ln I` into a row buffer, which is then added to the grid rows below and above
 /// it. Pixel rows are grouped by the grid row below them; groups of one parity write disjoint pairs of grid rows,
 /// so they run in parallel, and every cell receives its sums in the same order whatever the number of threads.
-fn splat(values: &[f32], zs: &[(u32, f32)], w: usize, h: usize, l: &Layout) -> Bands {
-    let (rows, groups) = row_groups(h, l);
-    let columns: Vec<(usize, f32)> = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
-    let (occupied, per_row) = occupancy(zs, &columns, &rows, w, l);
+fn splat(values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout, occupied: Vec<Span>, per_row: &[Vec<Span>]) -> Bands {
+    let (rows, groups) = row_groups(values.len() / w, l);
+    let columns = grid_columns(w, l);
     let mut grid = Bands::new(occupied);
     let row_start: Vec<usize> =
         (0..=l.gh).map(|gy| grid.start.get(gy * l.gw).copied().unwrap_or(grid.cells.len())).collect();
@@ -487,10 +493,10 @@ fn blur(splatted: Bands, l: &Layout, kernel: &BilateralKernel, space: &[f32]) ->
 /// two grid rows around it are interpolated in y into a row buffer (over the spans of the columns its pixels can
 /// reach), which the pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its
 /// own value.
-fn slice(grid: &Bands, values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout) -> Vec<f32> {
+fn slice(grid: &Bands, values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout, per_row: &[Vec<Span>]) -> Vec<f32> {
     let h = values.len() / w;
     let (rows, _) = row_groups(h, l);
-    let columns: Vec<(usize, f32)> = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
+    let columns = grid_columns(w, l);
     let mut out = vec![0.0f32; w * h];
     schedule::for_each_band(
         &mut out,
@@ -498,16 +504,15 @@ fn slice(grid: &Bands, values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout) 
         || RowBuffer::new(l),
         |buf, y, out_row| {
             let (gy, ty) = rows[y];
-            for gx in 0..l.gw {
+            // The cells this row's pixels read, which its splat wrote into both grid rows around it.
+            for (gx, &used) in per_row[y].iter().enumerate() {
                 let (below, above) = (gy * l.gw + gx, (gy + 1) * l.gw + gx);
-                // A pixel's cells were splatted into both grid rows, so they lie in the hull of the two spans.
-                let (sa, sb) = (grid.spans[below], grid.spans[above]);
-                buf.used[gx] = sa.hull(sb);
+                buf.used[gx] = used;
                 let column = &mut buf.cells[gx * l.gz..(gx + 1) * l.gz];
-                for (span, from, weight) in [(sa, below, 1.0 - ty), (sb, above, ty)] {
-                    for (d, s) in column[span.cells()].iter_mut().zip(grid.cells(from, span)) {
-                        *d = [d[0] + weight * s[0], d[1] + weight * s[1]];
-                    }
+                for (d, (a, b)) in
+                    column[used.cells()].iter_mut().zip(grid.cells(below, used).iter().zip(grid.cells(above, used)))
+                {
+                    *d = [(1.0 - ty) * a[0] + ty * b[0], (1.0 - ty) * a[1] + ty * b[1]];
                 }
             }
             let row = y * w..(y + 1) * w;
