@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Side-by-side benchmark of eyeadapt and the tools people use today (Debian's pfstools/pfstmo and luminance-hdr),
 # on the same inputs and output format, on this machine. Not part of CI. Writes bench/RESULTS.md.
-#   bash bench/compare.sh            (WORK=/tmp/eyeadapt-bench by default; RUNS=3 repetitions, best kept)
+#   bash bench/compare.sh            (WORK=/tmp/eyeadapt-bench by default; best of RUNS=3 runs, commands of more
+#                                     than 20 s once)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -40,6 +41,8 @@ measure() {
         /usr/bin/time -f "%e %M" -o "$WORK/time.txt" bash -o pipefail -c "$1" >/dev/null 2>"$WORK/err.txt" || { cat "$WORK/err.txt" >&2; echo "FAILED: $1" >&2; return 1; }
         read -r t m <"$WORK/time.txt"
         if [ -z "$best" ] || awk "BEGIN{exit !($t < $best)}"; then best=$t; rss=$((m / 1024)); fi
+        # Commands of more than 20 s run once: their first-run costs are noise.
+        if awk "BEGIN{exit !($t > 20)}"; then break; fi
     done
     echo "$best $rss"
 }
@@ -80,7 +83,7 @@ FLOOR=$("$ROOT/target/release/examples/bandwidth")
     echo "# Benchmark results"
     echo
     echo "Machine: $(nproc) cores, $(free -g | awk '/Mem:/{print $2}') GiB, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'); $(date -u +%Y-%m-%d)."
-    echo "Best of $RUNS runs, wall time of the whole command (decode, map, encode), peak RSS from /usr/bin/time."
+    echo "Best of $RUNS runs (commands over 20 s: one), wall time of the whole command (decode, map, encode), peak RSS from /usr/bin/time."
     echo "Input: StillLife.exr (1240x846) and its 4x upscale (4960x3384) by pfssize; 1080p frames by pfssize."
     echo
     echo "| command | ms | ms/MP | frames/s | peak RSS (MiB) | bytes/pixel |"
@@ -89,11 +92,16 @@ FLOOR=$("$ROOT/target/release/examples/bandwidth")
     echo
     echo "Memory-bound floor (one read+write pass over f32 RGB, all cores): $FLOOR ms/MP."
     echo
-    ratio() { awk "BEGIN{ if ($2 > 0) printf \"%.1f\", $1/$2; else print \"-\" }"; }
+    ratio() { awk "BEGIN{ if ($1 > 0 && $2 > 0) printf \"%.1f\", $1/$2; else print \"-\" }"; }
     echo "Ratios (peer time / eyeadapt time): durand02 1 MP $(ratio "${T_d1:-0}" "${T_e1:-0}")x, 16 MP $(ratio "${T_d16:-0}" "${T_e16:-0}")x;" \
         "pattanaik00 --local 1 MP $(ratio "${T_p1:-0}" "${T_e1:-0}")x, 16 MP $(ratio "${T_p16:-0}" "${T_e16:-0}")x;" \
         "reinhard02 -s 1 MP $(ratio "${T_r1:-0}" "${T_e1:-0}")x, 16 MP $(ratio "${T_r16:-0}" "${T_e16:-0}")x;" \
         "luminance-hdr-cli durand 1 MP $(ratio "${T_l1:-0}" "${T_e1:-0}")x, 16 MP $(ratio "${T_l16:-0}" "${T_e16:-0}")x;" \
         "eyeadapt 2 threads vs 1 at 16 MP $(ratio "${T_e16t1:-0}" "${T_e16:-0}")x;" \
         "pattanaik00 -t vs eyeadapt sequence (into ffmpeg) $(ratio "${T_pt:-0}" "${T_es:-0}")x."
+    if [ -z "${T_d16:-}" ]; then
+        echo
+        echo "pfstmo_durand02 (pfstools 2.1.0) aborts on the 16.8 MP input with \"*** buffer overflow detected ***\","
+        echo "with or without --quiet, with stderr on a terminal or not: its 16 MP row is missing."
+    fi
 } | tee bench/RESULTS.md
