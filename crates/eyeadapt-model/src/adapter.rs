@@ -72,6 +72,9 @@ impl Course {
         }
         let ratio = target / self.anchor;
         if (RETARGET_BAND.0..=RETARGET_BAND.1).contains(&ratio) {
+            if target == self.sigma_fin {
+                return now; // nothing changed: the same course at the same time
+            }
             self.sigma_fin = target;
             return self.sigma_at(t, system, course);
         }
