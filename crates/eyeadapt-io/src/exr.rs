@@ -323,7 +323,7 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
         if w == 0 || h == 0 {
             return Err(invalid("empty display window"));
         }
-        let mut px = vec![[0.0f32; 3]; w * h];
+        let mut px = crate::limits::black_pixels(w * h)?;
         for y in 0..lh {
             let ty = i64::from(origin.y()) + y as i64 - i64::from(dy);
             if !(0..h as i64).contains(&ty) {
@@ -405,7 +405,7 @@ fn read_with_exr(
     let mut chunks = reader
         .filter_chunks(false, |_, tile, block| block.layer == index && tile.level_index == Vec2(0, 0))
         .map_err(exr_error)?;
-    let mut pixels = vec![[0.0f32; 3]; w * h];
+    let mut pixels = crate::limits::black_pixels(w * h)?;
     let batch = BLOCKS_PER_THREAD * rayon::current_num_threads();
     loop {
         let compressed: Vec<Chunk> =

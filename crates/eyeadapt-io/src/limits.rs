@@ -31,3 +31,11 @@ impl Limits {
         Ok(())
     }
 }
+
+/// `n` black pixels, or an error if the memory cannot be had (allocation failure is an error, not an abort).
+pub(crate) fn black_pixels(n: usize) -> Result<Vec<[f32; 3]>, ErrorKind> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| ErrorKind::TooLarge(format!("cannot allocate {n} pixels")))?;
+    v.resize(n, [0.0; 3]);
+    Ok(v)
+}

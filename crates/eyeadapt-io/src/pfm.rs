@@ -84,7 +84,10 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
             f32::from_be_bytes(b)
         }
     };
-    let mut pixels = Vec::with_capacity(width * height);
+    let mut pixels = Vec::new();
+    pixels
+        .try_reserve_exact(width * height)
+        .map_err(|_| ErrorKind::TooLarge(format!("cannot allocate {width}x{height}")))?;
     for y in (0..height).rev() {
         for x in 0..width {
             let i = (y * width + x) * channels;
