@@ -297,6 +297,16 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
     limits.check(dw.size.width(), dw.size.height(), 3)?;
 
     let (lw, lh) = (header.layer_size.width(), header.layer_size.height());
+    // No codec stores more than MAX_COMPRESSION_RATIO raw bytes per stored byte: a header claiming more pixels than
+    // the file could hold is refused before the pixels are allocated (OpenEXR's memory_DOS files: 355 bytes that
+    // asked for 1.2 GB).
+    let raw = (lw as u64).saturating_mul(lh as u64).saturating_mul(header.channels.bytes_per_pixel as u64);
+    let stored = std::fs::metadata(path)?.len();
+    if raw > stored.saturating_mul(scanline::MAX_COMPRESSION_RATIO) {
+        return Err(invalid(format!(
+            "OpenEXR: a {lw}x{lh} data window needs {raw} bytes of pixels, more than {stored} stored bytes can hold"
+        )));
+    }
     let chroma = header.shared_attributes.chromaticities;
     let (data, used, luminance_chroma) = if scanline::is_subsampled(header) {
         let (rgb, yc) = read_subsampled(path, &meta, index, &pick, chroma)?;
@@ -593,5 +603,14 @@ mod tests {
             }
         }
         assert!(tiled >= 5, "tiled files covered: {tiled}");
+    }
+
+    #[test]
+    fn a_data_window_the_file_cannot_hold_is_refused_before_allocating() {
+        // Regression: 355 bytes whose header asks for a 100663297x1 window of 8 bytes per pixel made the reader
+        // allocate 1.2 GB before failing on the chunks (peak memory of the edge sweep).
+        let path = data("edge/exr_damaged_openexr/memory_DOS_2.1");
+        let e = decode(&path, Select::default(), &Limits::default()).unwrap_err();
+        assert!(e.to_string().contains("more than 355 stored bytes can hold"), "{e}");
     }
 }
