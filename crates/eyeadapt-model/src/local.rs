@@ -19,6 +19,11 @@ pub const SIGMA_S_RELATIVE: f32 = 0.02;
 /// `I > 0`, and 10^-6 cd/m² is the bottom of human vision (paper, section 1). It never reaches the output colour.
 pub const LUMINANCE_FLOOR: f32 = 1e-6;
 
+/// Narrowest spatial sigma used, px. At 0.1 px the nearest neighbour weighs e^-50 (2e-22) against the centre's 1, so
+/// any narrower Gaussian is the same filter in f32; much narrower ones broke it (fuzz/cli: at `--sigma-s-px 1e-43`
+/// `sigma_s²` underflows to 0, the exact filter's centre weight became 0/0 = NaN and the grid's cell count overflowed).
+pub const MIN_SIGMA_S_PX: f32 = 0.1;
+
 /// Width of the spatial Gaussian of Eq. (8).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SpatialSigma {
@@ -35,12 +40,13 @@ impl Default for SpatialSigma {
 }
 
 impl SpatialSigma {
-    /// The sigma in pixels for an image of `width` × `height`.
+    /// The sigma in pixels for an image of `width` × `height`, at least [`MIN_SIGMA_S_PX`].
     pub fn pixels(&self, width: usize, height: usize) -> f32 {
-        match *self {
+        let px = match *self {
             Self::Relative(f) => f * width.max(height) as f32,
             Self::Pixels(p) => p,
-        }
+        };
+        px.max(MIN_SIGMA_S_PX)
     }
 
     /// Check the value.

@@ -148,6 +148,21 @@ mod tests {
     }
 
     #[test]
+    fn a_sub_pixel_sigma_s_maps_each_pixel_by_its_own_luminance() {
+        // fuzz/cli: --sigma-s-px 1.8e-43 gave NaN in the exact filter and an overflow in the grid's layout.
+        let scene = Frame::new(2, 1, vec![[1.0; 3], [1000.0; 3]]).unwrap();
+        let own = local::luminance_planes(&scene).0;
+        for px in [1.8e-43, 1e-20, 0.1] {
+            let op = StaticOperator { sigma_s: SpatialSigma::Pixels(px), ..Default::default() };
+            assert_eq!(op.kernel(2, 1).sigma_s, crate::local::MIN_SIGMA_S_PX);
+            for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::default()] {
+                let m = op.map(&scene, filter).unwrap();
+                assert_eq!(m.adaptation.cone, own, "{px} px, {}", filter.name());
+            }
+        }
+    }
+
+    #[test]
     fn invalid_parameters_are_errors() {
         let scene = Frame::filled(2, 2, [1.0; 3]).unwrap();
         let mut op = StaticOperator::default();
