@@ -43,7 +43,8 @@ for t in "${targets[@]}"; do
     [ -f fuzz-0.log ] && mv fuzz-0.log "logs/$t.log"
     log=logs/$t.log
     grep -E '^#[0-9]+[[:space:]]+(DONE|pulse|NEW|REDUCE|INITED)' "$log" | tail -n 1
-    grep -E '^stat::(number_of_executed_units|average_exec_per_sec|new_units_added|peak_rss_mb)' "$log"
+    # (libFuzzer prints the stats again when it reports a crash.)
+    grep -E '^stat::(number_of_executed_units|average_exec_per_sec|new_units_added|peak_rss_mb)' "$log" | awk '!seen[$0]++'
     grep -E '^Done [0-9]+ runs' "$log"
     if grep -qE 'ERROR: libFuzzer|ERROR: AddressSanitizer|panicked at|Test unit written' "$log"; then
         status=1

@@ -1,7 +1,8 @@
 //! The CLI from arguments to output files, in-process (`eyeadapt_cli::run`): the first 64 bytes choose a command
 //! line (`map` or `info`, calibration, model options, output type by extension, batch or single output), the rest
 //! is the input file. Checks: no panic; a success wrote outputs that decode at the input's size; a usage error
-//! (exit 2) wrote nothing; no temporary file is left behind.
+//! (exit 2) wrote nothing; no temporary file is left behind. `EYEADAPT_FUZZ_ARGS=1` prints the command line of each
+//! run (for turning a crash into a case of `crates/eyeadapt-cli/tests/fuzz_regressions/`).
 
 #![no_main]
 
@@ -177,6 +178,10 @@ fuzz_target!(|data: &[u8]| {
         }
     }
 
+    if std::env::var_os("EYEADAPT_FUZZ_ARGS").is_some() {
+        // To turn a crash into a regression case: the command line, one argument a line.
+        eprintln!("{}", args.join("\n"));
+    }
     let Ok(cli) = eyeadapt_cli::Cli::try_parse_from(&args) else { return };
     let code = eyeadapt_cli::run(&cli);
 
