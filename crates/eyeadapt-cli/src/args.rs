@@ -347,7 +347,8 @@ pub struct ModelArgs {
     /// Spatial sigma of the bilateral filter in pixels (instead of --sigma-s).
     #[arg(long, value_name = "PX")]
     pub sigma_s_px: Option<f32>,
-    /// Range sigma of the bilateral filter relative to the centre luminance, sigma_g = F * I_s (Eq. 10).
+    /// Range sigma of the bilateral filter relative to the centre luminance, sigma_g = F * I_s (Eq. 10); at least
+    /// 0.001.
     #[arg(long, value_name = "F", default_value_t = SIGMA_G_RELATIVE)]
     pub sigma_g: f32,
     /// Adaptation level of the display's viewer L_da, cd/m² (Eq. 12-13; the paper: 30-50).

@@ -11,6 +11,12 @@ use crate::ModelError;
 /// `sigma_g / I_s` of Eq. (10): "good results with a wide range of input images for sigma_g = 0.15 * I_s".
 pub const SIGMA_G_RELATIVE: f32 = 0.15;
 
+/// Narrowest `sigma_g / I_s` accepted: 0.1%, finer than half floats (0.05%) and RGBE (0.4%) resolve luminance.
+/// Narrower kernels broke the filters (fuzz/cli: at `--sigma-g 1e-45` the grid's count of range cells overflowed;
+/// below about 5e-6 that count alone exceeds the grid's cell budget and its coarsening loop never ends; below about
+/// 1e-17 `sigma_g²` underflows and the exact filter's centre weight is 0 × inf = NaN).
+pub const MIN_SIGMA_G_RELATIVE: f32 = 1e-3;
+
 /// Default spatial sigma as a fraction of the larger image side: 0.02 (Durand and Dorsey 2002's choice for the same
 /// filter; the paper gives none, MODEL.md §3).
 pub const SIGMA_S_RELATIVE: f32 = 0.02;

@@ -53,8 +53,8 @@ impl StaticOperator {
     /// Check every parameter.
     pub fn validate(&self) -> Result<(), ModelError> {
         self.sigma_s.validate()?;
-        if !(self.sigma_g_relative.is_finite() && self.sigma_g_relative > 0.0) {
-            return Err(ModelError::invalid("sigma_g", self.sigma_g_relative, "must be > 0"));
+        if !(self.sigma_g_relative.is_finite() && self.sigma_g_relative >= local::MIN_SIGMA_G_RELATIVE) {
+            return Err(ModelError::invalid("sigma_g", self.sigma_g_relative, "must be at least 0.001"));
         }
         for r in [self.cone, self.rod] {
             if !(r.alpha.is_finite() && r.beta.is_finite() && r.beta > 0.0) {
@@ -159,6 +159,21 @@ mod tests {
                 let m = op.map(&scene, filter).unwrap();
                 assert_eq!(m.adaptation.cone, own, "{px} px, {}", filter.name());
             }
+        }
+    }
+
+    #[test]
+    fn sigma_g_below_a_thousandth_is_refused() {
+        // fuzz/cli: --sigma-g 1e-45 overflowed the grid's range cell count; 1e-6 would loop for ever.
+        let scene = Frame::new(2, 1, vec![[1.0; 3], [1.001; 3]]).unwrap();
+        for sigma_g in [1e-45, 1e-6, 9.9e-4] {
+            let op = StaticOperator { sigma_g_relative: sigma_g, ..Default::default() };
+            assert!(op.map(&scene, &BilateralGrid::default()).is_err(), "{sigma_g}");
+        }
+        let op = StaticOperator { sigma_g_relative: crate::local::MIN_SIGMA_G_RELATIVE, ..Default::default() };
+        for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::default()] {
+            let m = op.map(&scene, filter).unwrap();
+            assert!(m.display.pixels().iter().flatten().all(|v| v.is_finite()), "{}", filter.name());
         }
     }
 
