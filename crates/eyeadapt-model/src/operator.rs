@@ -163,6 +163,16 @@ mod tests {
     }
 
     #[test]
+    fn a_sigma_s_wider_than_the_image_is_a_plain_range_filter() {
+        // fuzz/cli: --sigma-s-px 3.4e38 --filter exact overflowed the capacity of the spatial weight table.
+        let scene = Frame::new(3, 2, (0..6).map(|i| [1.0 + 0.01 * i as f32; 3]).collect()).unwrap();
+        let with = |px: f32| StaticOperator { sigma_s: SpatialSigma::Pixels(px), ..Default::default() };
+        let wide = with(1e6).map(&scene, &Exact).unwrap();
+        assert_eq!(with(3.4e38).map(&scene, &Exact).unwrap(), wide);
+        assert!(with(3.4e38).map(&scene, &BilateralGrid::default()).is_ok());
+    }
+
+    #[test]
     fn sigma_g_below_a_thousandth_is_refused() {
         // fuzz/cli: --sigma-g 1e-45 overflowed the grid's range cell count; 1e-6 would loop for ever.
         let scene = Frame::new(2, 1, vec![[1.0; 3], [1.001; 3]]).unwrap();

@@ -15,7 +15,9 @@ impl AdaptationFilter for Exact {
 
     fn filter(&self, luminance: &Plane, kernel: &BilateralKernel) -> Plane {
         let (w, h) = (luminance.width(), luminance.height());
-        let r = kernel.spatial_radius();
+        // No two pixels are more than max(w, h) - 1 apart, so a wider window needs no more weights (fuzz/cli:
+        // `--sigma-s-px 3.4e38` asked for a table of usize::MAX + 1 of them: capacity overflow).
+        let r = kernel.spatial_radius().min(w.max(h));
         let f: Vec<f32> = (0..=r).map(|d| kernel.spatial_weight((d * d) as f32)).collect();
         let values = luminance.values();
         let mut out = vec![0.0f32; w * h];
