@@ -83,11 +83,13 @@ struct Options {
     exact: bool,
     crop_data: bool,
     part: Option<u8>,
+    view: Option<u8>,
     json: bool,
     verbose: bool,
 }
 
 const PARTS: &[&str] = &["", "rgba", "left", "right", "Part1", "no such part"];
+const VIEWS: &[&str] = &["", "left", "right", "center", "no such view"];
 
 fn push_num(args: &mut Vec<String>, flag: &str, n: &Num) {
     if let Some(v) = &n.0 {
@@ -133,6 +135,10 @@ fuzz_target!(|data: &[u8]| {
     let part = o.part.map(|p| PARTS[usize::from(p) % PARTS.len()].to_string());
     if let Some(p) = &part {
         args.extend(["--part".into(), p.clone()]);
+    }
+    let view = o.view.map(|v| VIEWS[usize::from(v) % VIEWS.len()].to_string());
+    if let Some(v) = &view {
+        args.extend(["--view".into(), v.clone()]);
     }
     if o.verbose {
         args.push("-v".into());
@@ -199,6 +205,7 @@ fuzz_target!(|data: &[u8]| {
     }
     let options = ReadOptions {
         part,
+        view,
         crop: if o.crop_data { Crop::Data } else { Crop::Display },
         limits: Limits { max_samples: MAX_SAMPLES },
     };

@@ -1,6 +1,7 @@
-//! `eyeadapt_io::read` on arbitrary bytes in a file: the sniffing, the three readers (OpenEXR through `exr`), the
-//! sanitizing and the conversion to the working space. The first byte chooses the options: bit 0 the data window
-//! (`--crop data`), bit 1 a second read of one part by name (bits 2-7 pick which).
+//! `eyeadapt_io::read` on arbitrary bytes in a file: the sniffing, the three readers (OpenEXR: the `exr` crate's
+//! blocks and our own luminance/chroma scan-line reader, B44 decoder and chroma reconstruction), the sanitizing and the
+//! conversion to the working space. The first byte chooses the options: bit 0 the data window (`--crop data`), bit 1
+//! a second read of one part by name, bit 2 a third of one view by name (bits 3-7 pick which).
 
 #![no_main]
 
@@ -24,15 +25,20 @@ fuzz_target!(|data: &[u8]| {
     let tmp = tempfile::NamedTempFile::new().expect("temporary file");
     std::fs::write(tmp.path(), file).expect("write the input");
     let crop = if flags & 1 == 1 { Crop::Data } else { Crop::Display };
-    let mut options = ReadOptions { part: None, crop, limits: Limits { max_samples: 1 << 18 } };
+    let options = ReadOptions { crop, limits: Limits { max_samples: 1 << 18 }, ..Default::default() };
     let first = eyeadapt_io::read(tmp.path(), &options);
     check(tmp.path(), &first);
+    // One of the names the file has (or one it has not).
+    let pick = |names: Vec<String>, none: &str| match names.len() {
+        0 => none.to_string(),
+        n => names[usize::from(flags >> 3) % n].clone(),
+    };
     if flags & 2 != 0 {
-        let parts = first.as_ref().map(|i| i.info.parts.clone()).unwrap_or_default();
-        options.part = Some(match parts.len() {
-            0 => "no such part".into(),
-            n => parts[usize::from(flags >> 2) % n].clone(),
-        });
-        check(tmp.path(), &eyeadapt_io::read(tmp.path(), &options));
+        let part = pick(first.as_ref().map(|i| i.info.parts.clone()).unwrap_or_default(), "no such part");
+        check(tmp.path(), &eyeadapt_io::read(tmp.path(), &ReadOptions { part: Some(part), ..options.clone() }));
+    }
+    if flags & 4 != 0 {
+        let view = pick(first.as_ref().map(|i| i.info.views.clone()).unwrap_or_default(), "no such view");
+        check(tmp.path(), &eyeadapt_io::read(tmp.path(), &ReadOptions { view: Some(view), ..options.clone() }));
     }
 });

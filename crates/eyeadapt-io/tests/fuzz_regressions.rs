@@ -23,8 +23,8 @@ fn every_fuzz_regression_decodes_or_errors_without_panicking() {
         let _ = pfm::decode(&bytes, &limits);
         for crop in [Crop::Display, Crop::Data] {
             // Directly as well: `read` turns a decoder panic into an error.
-            let _ = exr::decode(&path, None, crop, &limits);
-            match eyeadapt_io::read(&path, &ReadOptions { part: None, crop, limits }) {
+            let _ = exr::decode(&path, exr::Select { crop, ..Default::default() }, &limits);
+            match eyeadapt_io::read(&path, &ReadOptions { crop, limits, ..Default::default() }) {
                 Ok(img) => assert!(img.frame.pixels().iter().flatten().all(|v| v.is_finite()), "{}", path.display()),
                 Err(e) => assert!(!e.to_string().contains("internal error"), "{e}"),
             }
