@@ -208,9 +208,10 @@ fn row_spans(columns: &[(usize, f32)], zs: &[(u32, f32)], gw: usize) -> Vec<Span
     used
 }
 
-/// Widen the spans of columns `gx` and `gx + 1` (a pixel's two corners along x) by `span`.
+/// Widen the spans of columns `gx` and `gx + 1` (a pixel's two corners along x) by `span`; nothing for the empty run
+/// before a row's first pixel (`gx` = usize::MAX, where `gx + 2` overflowed: fuzz/cli).
 fn mark(used: &mut [Span], (gx, span): (usize, Span)) {
-    if let Some(pair) = used.get_mut(gx..gx + 2) {
+    if let Some(pair) = gx.checked_add(2).and_then(|end| used.get_mut(gx..end)) {
         pair[0] = pair[0].hull(span);
         pair[1] = pair[1].hull(span);
     }
