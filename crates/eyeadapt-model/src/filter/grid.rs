@@ -6,9 +6,12 @@
 //!
 //! Because Eq. (10)'s relative kernel depends only on `d = ln(I_p / I_s)` ([`BilateralKernel::range_weight_log`]),
 //! the range convolution uses the printed kernel itself, not a Gaussian stand-in. The range axis is sampled at
-//! `sigma_g / 2` (a sampling coarser than `sigma_g` showed blocky plateaus on smooth ceilings), space at `sigma_s / 1.5` (the finest that keeps p99 within one 8-bit step and max within two on every still), and the
-//! widening by the two tent interpolations (variance 1/3 cell² per axis) is taken out of the blur widths.
-//! Where the grid would cost more than the exact filter (small images, small `sigma_s`) the exact filter runs instead.
+//! `sigma_g / 2` (a sampling coarser than `sigma_g` showed blocky plateaus on smooth ceilings), space at
+//! `sigma_s / 1.5` (the coarsest of 1, 1.5 and 2 cells per `sigma_s` that keeps every still within two 8-bit steps),
+//! and the widening by the two tent interpolations (variance 1/3 cell² per axis) is taken out of the blur widths.
+//! A pixel's neighbourhood covers a few stops, the image many: each grid column stores and blurs only the band of
+//! `ln I` cells it uses ([`Span`], [`Bands`]). Where the grid would cost more than the exact filter (small images,
+//! small `sigma_s`) the exact filter runs instead.
 //! Error against [`super::Exact`] on real photographs: see the tests in `tests/fast_vs_exact.rs`.
 
 use super::{AdaptationFilter, BilateralKernel, Exact};
@@ -356,7 +359,7 @@ enum Axis {
 }
 
 impl Axis {
-    /// The column `k` steps along this axis from column `(gx, gy)`'s line, as an index, if inside the grid.
+    /// The coordinate of column `(gx, gy)` along this axis.
     fn position(self, gx: usize, gy: usize) -> usize {
         match self {
             Self::X => gx,
@@ -364,6 +367,7 @@ impl Axis {
         }
     }
 
+    /// The number of columns along this axis.
     fn len(self, l: &Layout) -> usize {
         match self {
             Self::X => l.gw,
@@ -371,6 +375,7 @@ impl Axis {
         }
     }
 
+    /// The index of the column at coordinate `at` along this axis, on the line through column `(gx, gy)`.
     fn column(self, gx: usize, gy: usize, at: usize, l: &Layout) -> usize {
         match self {
             Self::X => gy * l.gw + at,
