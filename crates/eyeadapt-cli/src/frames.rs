@@ -136,11 +136,11 @@ impl FrameSink {
     }
 
     /// Write frame `index` (display luminance, cd/m²).
-    pub fn write(&mut self, index: usize, frame: &Frame, display: &Display) -> Result<()> {
+    pub fn write(&mut self, index: usize, frame: Frame, display: &Display) -> Result<()> {
         let (w, h) = (frame.width(), frame.height());
         match self {
             Self::Images { format: OutputFormat::Exr, .. } => {
-                eyeadapt_io::write_exr(&self.image_path(index).expect("images"), frame, Some(1.0))?
+                eyeadapt_io::write_exr(&self.image_path(index).expect("images"), &frame, Some(1.0))?
             }
             Self::Images { format: OutputFormat::Sdr(f), .. } => {
                 let f = *f;

@@ -8,6 +8,7 @@ use eyeadapt_model::filter::AdaptationFilter;
 use eyeadapt_model::mesopic::mesopic_factor;
 use eyeadapt_model::{Plane, StaticOperator};
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -110,7 +111,8 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
 /// Share of pixels whose largest channel reaches the top code (255) of an 8-bit display.
 fn clipped_fraction(sdr: &[[f32; 3]]) -> f32 {
     let top = eyeadapt_io::sdr::srgb_decode(254.5 / 255.0);
-    sdr.iter().filter(|p| p[0].max(p[1]).max(p[2]) >= top).count() as f32 / sdr.len() as f32
+    let clipped = sdr.par_iter().with_min_len(1 << 16).filter(|p| p[0].max(p[1]).max(p[2]) >= top).count();
+    clipped as f32 / sdr.len() as f32
 }
 
 fn map_one(
@@ -137,8 +139,7 @@ fn map_one(
     let eyeadapt_model::Mapped { display, adaptation } = mapped;
     match job.format {
         OutputFormat::Sdr(f) => {
-            let sdr = op.display.frame_to_sdr(&display);
-            drop(display);
+            let sdr = op.display.frame_to_sdr(display);
             clipped = Some(clipped_fraction(&sdr));
             eyeadapt_io::write_sdr(&job.output, w, h, &sdr, f)?;
         }

@@ -80,7 +80,7 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
                     sink.finish()?;
                     return Ok(n);
                 };
-                sink.write(index, &frame, &display)?;
+                sink.write(index, frame, &display)?;
                 n += 1;
             }
             anyhow::bail!("stopped after {n} frames")

@@ -70,8 +70,9 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
             return Err(crate::interrupt::Interrupted(format!("{} frames written", written.len())).into());
         }
         let frame = a.process(&scene.frame, t)?.display;
-        let sdr = op.display.frame_to_sdr(&frame);
-        eyeadapt_io::write_sdr(&path, frame.width(), frame.height(), &sdr, eyeadapt_io::SdrFormat::Png8)?;
+        let (w, h) = (frame.width(), frame.height());
+        let sdr = op.display.frame_to_sdr(frame);
+        eyeadapt_io::write_sdr(&path, w, h, &sdr, eyeadapt_io::SdrFormat::Png8)?;
         written.push(path);
     }
     if let Some(sheet) = &args.contact_sheet {
@@ -87,7 +88,7 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
                 break; // keep the time-lapse so far
             }
             let t = i as f64 * step;
-            sink.write(i, &a.process(&scene.frame, t)?.display, &op.display)?;
+            sink.write(i, a.process(&scene.frame, t)?.display, &op.display)?;
         }
         sink.finish()?;
     }

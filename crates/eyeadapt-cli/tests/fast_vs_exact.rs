@@ -30,7 +30,7 @@ fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
         eyeadapt_model::calibration::to_luminance(&mut scene, cal.scale);
         let run = |filter: &dyn eyeadapt_model::filter::AdaptationFilter| {
             let m = op.map(&scene, filter).unwrap();
-            eyeadapt_io::sdr::quantize8(&op.display.frame_to_sdr(&m.display))
+            eyeadapt_io::sdr::quantize8(&op.display.frame_to_sdr(m.display))
         };
         let grid = BilateralGrid { exact_when_cheaper: false, ..Default::default() };
         let (fast, exact) = (run(&grid), run(&Exact));

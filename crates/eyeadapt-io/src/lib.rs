@@ -15,7 +15,7 @@
 //! calibration::to_luminance(&mut scene, cal.scale); // cd/m²
 //! let op = StaticOperator::default();
 //! let mapped = op.map(&scene, &BilateralGrid::default())?; // display cd/m²
-//! let sdr = op.display.frame_to_sdr(&mapped.display);
+//! let sdr = op.display.frame_to_sdr(mapped.display);
 //! eyeadapt_io::write_sdr("scene.png".as_ref(), scene.width(), scene.height(), &sdr, eyeadapt_io::SdrFormat::Png8)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```

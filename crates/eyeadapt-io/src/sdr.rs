@@ -74,11 +74,48 @@ fn thresholds8() -> [f32; 255] {
     })
 }
 
-/// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved: a binary search of the code thresholds
-/// (NaN gives 0), no power function.
+/// Bits of an f32 dropped to index [`Codes8::start`]: buckets of 2^-7 relative width, narrower than the narrowest
+/// 8-bit sRGB code (near 1.0, 0.9% of the value), so a bucket overlaps at most two codes (tested).
+const BUCKET_SHIFT: u32 = 16;
+
+/// The exact 8-bit sRGB quantiser as two tables: the code at the start of each bucket of f32 values in [0, 1], and
+/// the thresholds, of which a value then needs one comparison.
+struct Codes8 {
+    start: Vec<u8>,
+    /// [`thresholds8`] and +inf after the last code.
+    thresholds: [f32; 256],
+}
+
+impl Codes8 {
+    fn new() -> Self {
+        let t = thresholds8();
+        let mut thresholds = [f32::INFINITY; 256];
+        thresholds[..255].copy_from_slice(&t);
+        let buckets = (1.0f32.to_bits() >> BUCKET_SHIFT) as usize + 1;
+        let start = (0..buckets)
+            .map(|b| {
+                let first = f32::from_bits((b as u32) << BUCKET_SHIFT);
+                t.partition_point(|&th| th <= first) as u8
+            })
+            .collect();
+        Self { start, thresholds }
+    }
+
+    /// The code of `v` (NaN and below 0 give 0, above 1 gives 255).
+    #[inline]
+    #[allow(clippy::manual_clamp)] // max/min turn NaN into 0 without a branch, which clamp would keep
+    fn code(&self, v: f32) -> u8 {
+        let v = v.max(0.0).min(1.0);
+        let c = self.start[(v.to_bits() >> BUCKET_SHIFT) as usize];
+        c + u8::from(v >= self.thresholds[usize::from(c)])
+    }
+}
+
+/// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved: the exactly rounded codes, by table
+/// ([`Codes8`]), no power function.
 pub fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
-    let t = thresholds8();
-    quantize(pixels, |v| t.partition_point(|&th| th <= v) as u8)
+    let codes = Codes8::new();
+    quantize(pixels, |v| codes.code(v))
 }
 
 /// 16-bit sRGB codes of display-relative linear pixels, channel-interleaved.
@@ -151,6 +188,17 @@ mod tests {
         let v = f64::from(v).clamp(0.0, 1.0);
         let e = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
         (e * top).round() as u32
+    }
+
+    #[test]
+    fn every_bucket_of_the_8_bit_table_overlaps_at_most_two_codes() {
+        let codes = Codes8::new();
+        for (b, &c) in codes.start.iter().enumerate() {
+            // The bucket's last value: one below the next bucket's first (1.0 is the last bucket's only value).
+            let last = f32::from_bits((((b as u32) + 1) << BUCKET_SHIFT) - 1).min(1.0);
+            let exact = thresholds8().partition_point(|&th| th <= last);
+            assert!(exact <= usize::from(c) + 1, "bucket {b}: codes {c} to {exact}");
+        }
     }
 
     #[test]

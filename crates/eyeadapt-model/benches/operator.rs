@@ -38,7 +38,7 @@ fn stages(c: &mut Criterion) {
     g.bench_function("filter_fast/1024x1024", |b| b.iter(|| BilateralGrid::default().filter(&photopic, &kernel)));
     let mapped = op.map(&s, &BilateralGrid::default()).unwrap();
     g.bench_function("response/1024x1024", |b| b.iter(|| op.respond(&s, &mapped.adaptation)));
-    g.bench_function("display_sdr/1024x1024", |b| b.iter(|| op.display.frame_to_sdr(&mapped.display)));
+    g.bench_function("display_sdr/1024x1024", |b| b.iter(|| op.display.frame_to_sdr(mapped.display.clone())));
     let small = scene(256, 256);
     let (photopic, _) = local::luminance_planes(&small);
     let kernel = op.kernel(256, 256);

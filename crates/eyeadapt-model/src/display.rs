@@ -68,9 +68,12 @@ impl Display {
         Receptor::CONE.half_saturation(self.adaptation)
     }
 
-    /// [`Display::to_sdr`] for every pixel of a frame of display luminance.
-    pub fn frame_to_sdr(&self, frame: &Frame) -> Vec<[f32; 3]> {
-        crate::schedule::map(frame.pixels(), |&p| self.to_sdr(p))
+    /// [`Display::to_sdr`] for every pixel of a frame of display luminance, in place (a second frame-sized buffer
+    /// would cost its memory and, in a fresh process, a page fault every 4 KiB).
+    pub fn frame_to_sdr(&self, frame: Frame) -> Vec<[f32; 3]> {
+        let mut pixels = frame.into_pixels();
+        crate::schedule::for_each_row(&mut pixels, 4096, |_, run| run.iter_mut().for_each(|p| *p = self.to_sdr(*p)));
+        pixels
     }
 
     /// Display luminance (cd/m²) to a display-relative linear value in [0, 1] for an SDR encoder: divide by the

@@ -103,11 +103,9 @@ impl AdaptationFilter for BilateralGrid {
             return Exact.filter(luminance, kernel);
         }
 
-        // Each pixel's cell and weight along ln I, shared by the splat and the slice.
-        let zs: Vec<(u32, f32)> = schedule::map(values, |&v| {
-            let (gz, tz) = cell((ln(v) - z_min) / cell_z, gz);
-            (gz as u32, tz)
-        });
+        // Each pixel's coordinate along ln I, in cells (4 bytes a pixel; [`cell`] splits it where it is used), shared
+        // by the occupancy, the splat and the slice.
+        let zs: Vec<f32> = schedule::map(values, |&v| (ln(v) - z_min) / cell_z);
         let (rows, _) = row_groups(h, &layout);
         let (occupied, per_row) = occupancy(&zs, &grid_columns(w, &layout), &rows, w, &layout);
         let splatted = splat(values, &zs, w, &layout, occupied, &per_row);
@@ -195,11 +193,11 @@ fn row_groups(h: usize, l: &Layout) -> (Vec<(usize, f32)>, Vec<std::ops::Range<u
 
 /// The `ln I` runs of pixel row `y` per grid column: pixel `x` touches cells `gz`, `gz + 1` of columns `gx`,
 /// `gx + 1` (runs of pixels share a column, so a span is widened once per run).
-fn row_spans(columns: &[(usize, f32)], zs: &[(u32, f32)], gw: usize) -> Vec<Span> {
-    let mut used = vec![Span::EMPTY; gw];
+fn row_spans(columns: &[(usize, f32)], zs: &[f32], l: &Layout) -> Vec<Span> {
+    let mut used = vec![Span::EMPTY; l.gw];
     let mut run = (usize::MAX, Span::EMPTY);
-    for (&(gx, _), &(gz, _)) in columns.iter().zip(zs) {
-        let gz = gz as usize;
+    for (&(gx, _), &z) in columns.iter().zip(zs) {
+        let gz = cell(z, l.gz).0;
         if gx != run.0 {
             mark(&mut used, run);
             run = (gx, Span { lo: gz, hi: gz + 2 });
@@ -224,11 +222,11 @@ fn mark(used: &mut [Span], (gx, span): (usize, Span)) {
 /// below and above it), and each pixel row's spans.
 type Occupancy = (Vec<Span>, Vec<Vec<Span>>);
 
-fn occupancy(zs: &[(u32, f32)], columns: &[(usize, f32)], rows: &[(usize, f32)], w: usize, l: &Layout) -> Occupancy {
+fn occupancy(zs: &[f32], columns: &[(usize, f32)], rows: &[(usize, f32)], w: usize, l: &Layout) -> Occupancy {
     let per_row: Vec<Vec<Span>> = (0..rows.len())
         .into_par_iter()
         .with_min_len(16)
-        .map(|y| row_spans(columns, &zs[y * w..(y + 1) * w], l.gw))
+        .map(|y| row_spans(columns, &zs[y * w..(y + 1) * w], l))
         .collect();
     let mut spans = vec![Span::EMPTY; l.gw * l.gh];
     for (&(gy, _), used) in rows.iter().zip(&per_row) {
@@ -247,9 +245,10 @@ fn grid_columns(w: usize, l: &Layout) -> Vec<(usize, f32)> {
 }
 
 /// Splat one pixel row along x and `ln I` into the row buffer (its spans were marked by [`row_spans`]).
-fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[(u32, f32)], values: &[f32], gz_len: usize) {
-    for ((&(gx, tx), &(gz, tz)), &v) in columns.iter().zip(zs).zip(values) {
-        let base = gx * gz_len + gz as usize;
+fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[f32], values: &[f32], gz_len: usize) {
+    for ((&(gx, tx), &z), &v) in columns.iter().zip(zs).zip(values) {
+        let (gz, tz) = cell(z, gz_len);
+        let base = gx * gz_len + gz;
         let c = &mut buf.cells[base..base + gz_len + 2];
         let (wx0, wx1) = (1.0 - tx, tx);
         let (w00, w01, w10, w11) = (wx0 * (1.0 - tz), wx0 * tz, wx1 * (1.0 - tz), wx1 * tz);
@@ -264,7 +263,7 @@ fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[(u32, f32)], v
 /// pixel row is splatted along x and `ln I` into a row buffer, which is then added to the grid rows below and above
 /// it. Pixel rows are grouped by the grid row below them; groups of one parity write disjoint pairs of grid rows,
 /// so they run in parallel, and every cell receives its sums in the same order whatever the number of threads.
-fn splat(values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout, occupied: Vec<Span>, per_row: &[Vec<Span>]) -> Bands {
+fn splat(values: &[f32], zs: &[f32], w: usize, l: &Layout, occupied: Vec<Span>, per_row: &[Vec<Span>]) -> Bands {
     let (rows, groups) = row_groups(values.len() / w, l);
     let columns = grid_columns(w, l);
     let mut grid = Bands::new(occupied);
@@ -325,7 +324,11 @@ impl Bands {
             start.push(total);
             total += s.cells().len();
         }
-        Self { spans, start, cells: vec![[0.0; 2]; total] }
+        // Zeros written, not calloc'd: the passes add into the cells, and a read of a calloc'd page maps the shared
+        // zero page, whose copy on the first write costs a fault and a TLB shootdown across threads.
+        let mut cells = Vec::with_capacity(total);
+        cells.resize(total, [0.0; 2]);
+        Self { spans, start, cells }
     }
 
     /// The cells of column `c` within `span` (a part of its own span).
@@ -444,24 +447,27 @@ struct RangeTaps {
 }
 
 /// Convolve every `ln I` line with the range kernel of Eq. (10), output on `spans`: the cell at `z_s` gathers the
-/// cells at `z_p` with weight `g(z_p - z_s)`, reading `src` inside its spans only.
+/// cells at `z_p` with weight `g(z_p - z_s)`, reading `src` inside its spans only. Done tap by tap (each tap adds a
+/// shifted run of cells: contiguous, so it vectorizes), not cell by cell.
 fn blur_range(src: &Bands, spans: Vec<Span>, range: &RangeTaps) -> Bands {
     let mut dst = Bands::new(spans);
     let dst_spans = dst.spans.clone();
     columns_mut(&mut dst).into_par_iter().enumerate().for_each(|(c, out)| {
         let (have, span) = (src.spans[c], dst_spans[c]);
-        for (o, j) in out.iter_mut().zip(span.cells()) {
-            let part = Span { lo: j.saturating_sub(range.below), hi: j + range.above + 1 }.meet(have);
-            let cells = part.cells();
-            if cells.is_empty() {
+        let (have, span) = (have.cells(), span.cells());
+        for (i, &t) in range.taps.iter().enumerate() {
+            // Output cell j reads j + i - below: the outputs whose source lies inside `have`.
+            let lo = (have.start + range.below).saturating_sub(i).max(span.start);
+            let hi = (have.end + range.below).saturating_sub(i).min(span.end);
+            if lo >= hi {
                 continue;
             }
-            let mut acc = [0.0f32; 2];
-            for (t, s) in range.taps[cells.start + range.below - j..].iter().zip(src.cells(c, part)) {
-                acc[0] += t * s[0];
-                acc[1] += t * s[1];
+            let from = lo + i - range.below - have.start;
+            let source = &src.cells[src.start[c] + from..][..hi - lo];
+            for (o, s) in out[lo - span.start..hi - span.start].iter_mut().zip(source) {
+                o[0] += t * s[0];
+                o[1] += t * s[1];
             }
-            *o = acc;
         }
     });
     dst
@@ -499,7 +505,7 @@ fn blur(splatted: Bands, l: &Layout, kernel: &BilateralKernel, space: &[f32]) ->
 /// two grid rows around it are interpolated in y into a row buffer (over the spans of the columns its pixels can
 /// reach), which the pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its
 /// own value.
-fn slice(grid: &Bands, values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout, per_row: &[Vec<Span>]) -> Vec<f32> {
+fn slice(grid: &Bands, values: &[f32], zs: &[f32], w: usize, l: &Layout, per_row: &[Vec<Span>]) -> Vec<f32> {
     let h = values.len() / w;
     let (rows, _) = row_groups(h, l);
     let columns = grid_columns(w, l);
@@ -522,10 +528,9 @@ fn slice(grid: &Bands, values: &[f32], zs: &[(u32, f32)], w: usize, l: &Layout, 
                 }
             }
             let row = y * w..(y + 1) * w;
-            for (((o, &(gx, tx)), &(gz, tz)), &v) in
-                out_row.iter_mut().zip(&columns).zip(&zs[row.clone()]).zip(&values[row])
-            {
-                let base = gx * l.gz + gz as usize;
+            for (((o, &(gx, tx)), &z), &v) in out_row.iter_mut().zip(&columns).zip(&zs[row.clone()]).zip(&values[row]) {
+                let (gz, tz) = cell(z, l.gz);
+                let base = gx * l.gz + gz;
                 let c = &buf.cells[base..base + l.gz + 2];
                 let (c00, c01, c10, c11) = (c[0], c[1], c[l.gz], c[l.gz + 1]);
                 let (wx0, wx1) = (1.0 - tx, tx);
