@@ -384,7 +384,7 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
 const BLOCKS_PER_THREAD: usize = 4;
 
 /// Data-window RGB of part `index` through the `exr` crate's block layer. Chunks are read in file order, decompressed
-/// in parallel on the caller's rayon pool, and the lines of the wanted channels go straight into the pixels; tiled
+/// in parallel on the caller's rayon pool (each block converted to RGB on its thread, then copied in); tiled
 /// parts give their largest level. Not the crate's own parallel reader: it builds a thread pool for every file,
 /// which ignores `--threads`, aborts the process on a decoder panic (here the panic reaches [`crate::read`]'s
 /// `catch_unwind`) and goes on decompressing after an early error has returned (found by `fuzz/read`).
@@ -423,10 +423,15 @@ fn read_with_exr(
         if compressed.is_empty() {
             break;
         }
-        let blocks: Vec<exr::error::Result<UncompressedBlock>> =
-            compressed.into_par_iter().map(|c| UncompressedBlock::decompress_chunk(c, &file_meta, false)).collect();
+        let blocks: Vec<std::result::Result<BlockPixels, ErrorKind>> = compressed
+            .into_par_iter()
+            .map(|c| {
+                let block = UncompressedBlock::decompress_chunk(c, &file_meta, false).map_err(exr_error)?;
+                block_pixels(&block, header, &wanted, (w, h))
+            })
+            .collect();
         for block in blocks {
-            insert_block(&block.map_err(exr_error)?, header, &wanted, &mut pixels, (w, h))?;
+            block?.copy_into(&mut pixels, w);
         }
     }
     if wanted.len() == 1 {
@@ -435,27 +440,56 @@ fn read_with_exr(
     Ok(pixels)
 }
 
-/// Copy the lines of the `wanted` channels (R, G, B or one grey) of a decompressed block into `pixels`.
-fn insert_block(
+/// The pixels of one decompressed block: where its rectangle lies in the data window, and its RGB row by row.
+struct BlockPixels {
+    x: usize,
+    y: usize,
+    width: usize,
+    rgb: Vec<[f32; 3]>,
+}
+
+impl BlockPixels {
+    fn copy_into(&self, pixels: &mut [[f32; 3]], w: usize) {
+        for (r, row) in self.rgb.chunks_exact(self.width).enumerate() {
+            pixels[(self.y + r) * w + self.x..][..self.width].copy_from_slice(row);
+        }
+    }
+}
+
+/// The lines of the `wanted` channels (R, G, B or one grey) of a decompressed block as RGB (black where a channel is
+/// missing). Runs on the decoding thread; half floats are converted a line at a time (F16C where the CPU has it).
+fn block_pixels(
     block: &exr::block::UncompressedBlock,
     header: &Header,
     wanted: &[usize],
-    pixels: &mut [[f32; 3]],
     (w, h): (usize, usize),
-) -> std::result::Result<(), ErrorKind> {
+) -> std::result::Result<BlockPixels, ErrorKind> {
     use exr::meta::attribute::SampleType;
+    use half::slice::HalfFloatSliceExt;
+    let outside = || invalid("OpenEXR block outside the data window");
+    let (x, y) = (block.index.pixel_position.x(), block.index.pixel_position.y());
+    let (bw, bh) = (block.index.pixel_size.width(), block.index.pixel_size.height());
+    if x.checked_add(bw).is_none_or(|e| e > w) || y.checked_add(bh).is_none_or(|e| e > h) || bw == 0 {
+        return Err(outside());
+    }
+    let mut rgb = vec![[0.0f32; 3]; bw * bh];
+    let (mut halves, mut floats) = (Vec::new(), Vec::new());
     for line in block.lines(&header.channels) {
         let Some(k) = wanted.iter().position(|&c| c == line.location.channel) else { continue };
-        let (x0, y, n) = (line.location.position.x(), line.location.position.y(), line.location.sample_count);
-        if y >= h || x0 + n > w {
-            return Err(invalid("OpenEXR block outside the data window"));
+        let (lx, ly, n) = (line.location.position.x(), line.location.position.y(), line.location.sample_count);
+        if !(x..x + bw).contains(&lx) || !(y..y + bh).contains(&ly) || lx + n > x + bw {
+            return Err(outside());
         }
-        let row = &mut pixels[y * w + x0..y * w + x0 + n];
+        let row = &mut rgb[(ly - y) * bw + lx - x..][..n];
         let bytes = line.value;
         match header.channels.list[line.location.channel].sample_type {
-            SampleType::F16 => row.iter_mut().zip(bytes.chunks_exact(2)).for_each(|(p, b)| {
-                p[k] = half::f16::from_ne_bytes([b[0], b[1]]).to_f32();
-            }),
+            SampleType::F16 => {
+                halves.clear();
+                halves.extend(bytes.chunks_exact(2).map(|b| half::f16::from_ne_bytes([b[0], b[1]])));
+                floats.resize(halves.len(), 0.0);
+                halves.convert_to_f32_slice(&mut floats);
+                row.iter_mut().zip(&floats).for_each(|(p, &v)| p[k] = v);
+            }
             SampleType::F32 => row.iter_mut().zip(bytes.chunks_exact(4)).for_each(|(p, b)| {
                 p[k] = f32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
             }),
@@ -464,7 +498,7 @@ fn insert_block(
             }),
         }
     }
-    Ok(())
+    Ok(BlockPixels { x, y, width: bw, rgb })
 }
 
 /// Data-window RGB of a scan-line part with subsampled channels, through [`scanline`]; luminance/chroma is

@@ -36,6 +36,7 @@ pub use sdr::SdrFormat;
 use eyeadapt_model::calibration::FileCalibration;
 use eyeadapt_model::colour::{self, Chromaticities};
 use eyeadapt_model::{Frame, Plane};
+use rayon::prelude::*;
 use std::path::Path;
 
 /// How to read a file.
@@ -241,22 +242,47 @@ fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result
     finish(raw)
 }
 
+/// Pixels per parallel task of the whole-frame passes here.
+const PIXELS_PER_TASK: usize = 1 << 14;
+
+/// Replace NaN and negative samples by 0 and +Inf by the largest finite sample, counting each, in parallel.
+fn sanitize(pixels: &mut [[f32; 3]]) -> Sanitized {
+    let add = |a: Sanitized, b: Sanitized| Sanitized {
+        nan: a.nan + b.nan,
+        infinite: a.infinite + b.infinite,
+        negative: a.negative + b.negative,
+    };
+    // One pass replaces NaN and negatives and finds the largest finite value; a second only if +Inf was seen.
+    let (mut s, max_finite) = pixels
+        .par_chunks_mut(PIXELS_PER_TASK)
+        .map(|chunk| {
+            let (mut s, mut max) = (Sanitized::default(), 0.0f32);
+            for v in chunk.iter_mut().flatten() {
+                if v.is_nan() {
+                    s.nan += 1;
+                    *v = 0.0;
+                } else if *v < 0.0 {
+                    s.negative += 1;
+                    *v = 0.0;
+                } else if *v == f32::INFINITY {
+                    s.infinite += 1;
+                } else {
+                    max = max.max(*v);
+                }
+            }
+            (s, max)
+        })
+        .reduce(|| (Sanitized::default(), 0.0), |(a, m), (b, n)| (add(a, b), m.max(n)));
+    if s.infinite > 0 {
+        let seen = pixels.par_iter_mut().flatten().filter(|v| **v == f32::INFINITY).map(|v| *v = max_finite).count();
+        s.infinite = seen;
+    }
+    s
+}
+
 /// Sanitize, then convert to the working space.
 fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
-    let mut s = Sanitized::default();
-    let max_finite = raw.pixels.iter().flatten().filter(|v| v.is_finite()).fold(0.0f32, |a, &b| a.max(b));
-    for v in raw.pixels.iter_mut().flatten() {
-        if v.is_nan() {
-            s.nan += 1;
-            *v = 0.0;
-        } else if *v == f32::INFINITY {
-            s.infinite += 1;
-            *v = max_finite;
-        } else if *v < 0.0 {
-            s.negative += 1;
-            *v = 0.0;
-        }
-    }
+    let s = sanitize(&mut raw.pixels);
     let (matrix, source) = if let Some(said) = raw.xyz {
         // CIE XYZ to the working space without a white adaptation: XYZ's equal-energy "white" (1, 1, 1) is a
         // property of the encoding, not of the scene (OpenEXR's XYZ.exr and Rec709.exr agree this way).
@@ -270,9 +296,7 @@ fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
         }
     };
     if let Some(m) = matrix {
-        for p in raw.pixels.iter_mut() {
-            *p = colour::apply(&m, *p);
-        }
+        raw.pixels.par_iter_mut().with_min_len(PIXELS_PER_TASK).for_each(|p| *p = colour::apply(&m, *p));
     }
     raw.info.primaries = raw.primaries.unwrap_or(Chromaticities::REC709);
     raw.info.primaries_source = source;
@@ -323,4 +347,25 @@ pub fn write_planes(path: &Path, planes: &[(&str, &Plane)]) -> Result<()> {
     let (w, h) = planes.first().map(|(_, p)| (p.width(), p.height())).unwrap_or((0, 0));
     let channels = planes.iter().map(|(n, p)| (*n, p.values().to_vec())).collect();
     atomic::write_atomically(path, |out| exr::encode(out, w, h, channels, false, None))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sanitize_by_hand() {
+        // Spread over several parallel tasks: the bad samples sit in different chunks.
+        let mut pixels = vec![[1.0f32; 3]; 3 * PIXELS_PER_TASK];
+        pixels[0] = [f32::NAN, -2.0, 5.0];
+        pixels[PIXELS_PER_TASK + 7] = [f32::INFINITY, f32::NEG_INFINITY, 0.5];
+        pixels[3 * PIXELS_PER_TASK - 1] = [f32::INFINITY, 7.5, -0.0];
+        let s = sanitize(&mut pixels);
+        assert_eq!(s, Sanitized { nan: 1, infinite: 2, negative: 2 });
+        assert_eq!(pixels[0], [0.0, 0.0, 5.0]);
+        // +Inf becomes the largest finite sample of the whole frame (7.5), -Inf counts as negative.
+        assert_eq!(pixels[PIXELS_PER_TASK + 7], [7.5, 0.0, 0.5]);
+        assert_eq!(pixels[3 * PIXELS_PER_TASK - 1][0], 7.5);
+        assert_eq!(pixels.iter().flatten().filter(|v| !v.is_finite() || **v < 0.0).count(), 0);
+    }
 }

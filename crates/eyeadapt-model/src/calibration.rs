@@ -18,9 +18,9 @@ pub const MAX_SCENE_LUMINANCE: f32 = 1e12;
 /// [0, [`MAX_SCENE_LUMINANCE`]] (so an overflow to infinity cannot reach the model).
 #[allow(clippy::manual_clamp)] // max/min turn NaN into 0, which clamp would keep
 pub fn to_luminance(frame: &mut Frame, scale: f32) {
-    for p in frame.pixels_mut() {
-        *p = p.map(|c| (c * scale).max(0.0).min(MAX_SCENE_LUMINANCE));
-    }
+    crate::schedule::for_each_row(frame.pixels_mut(), 4096, |_, run| {
+        run.iter_mut().for_each(|p| *p = p.map(|c| (c * scale).max(0.0).min(MAX_SCENE_LUMINANCE)));
+    });
 }
 
 /// What the user asked for.
