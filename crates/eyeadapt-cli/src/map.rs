@@ -130,8 +130,8 @@ fn map_one(
     let t_read = t0.elapsed();
     stage("mapping");
     let scene::Scene { info, calibration, frame } = s;
-    let mapped = op.map(&frame, filter).with_context(|| format!("{}", job.input.display()))?;
-    drop(frame); // peak memory: the scene is not needed beside the display frame
+    // The scene's buffer becomes the display frame (peak memory: no second frame).
+    let mapped = op.map_owned(frame, filter).with_context(|| format!("{}", job.input.display()))?;
     let t_map = t0.elapsed() - t_read;
     let (w, h) = (mapped.display.width(), mapped.display.height());
     stage("writing");

@@ -3,7 +3,7 @@
 //! and one step of the time-dependent operator at 1080p. `cargo bench -p eyeadapt-model`.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
 use eyeadapt_model::temporal::TimeCourse;
 use eyeadapt_model::{local, Adapter, Frame, StaticOperator};
@@ -37,7 +37,9 @@ fn stages(c: &mut Criterion) {
     let kernel = op.kernel(w, h);
     g.bench_function("filter_fast/1024x1024", |b| b.iter(|| BilateralGrid::default().filter(&photopic, &kernel)));
     let mapped = op.map(&s, &BilateralGrid::default()).unwrap();
-    g.bench_function("response/1024x1024", |b| b.iter(|| op.respond(&s, &mapped.adaptation)));
+    g.bench_function("response/1024x1024", |b| {
+        b.iter_batched_ref(|| s.clone(), |f| op.respond_in_place(f, &mapped.adaptation), BatchSize::LargeInput)
+    });
     g.bench_function("display_sdr/1024x1024", |b| b.iter(|| op.display.frame_to_sdr(mapped.display.clone())));
     let small = scene(256, 256);
     let (photopic, _) = local::luminance_planes(&small);

@@ -75,8 +75,9 @@ pub fn luminance_planes(scene: &Frame) -> (Plane, Plane) {
     let bound = |y: f32| y.max(LUMINANCE_FLOOR).min(MAX_SCENE_LUMINANCE);
     let (w, h) = (scene.width(), scene.height());
     let (mut photopic, mut scotopic) = (vec![0.0f32; w * h], vec![0.0f32; w * h]);
-    schedule::for_each_row_pair(&mut photopic, &mut scotopic, w, |y, p, s| {
-        for ((p, s), &rgb) in p.iter_mut().zip(s.iter_mut()).zip(&scene.pixels()[y * w..]) {
+    let pixels = scene.pixels();
+    schedule::for_each_row_pair(&mut photopic, &mut scotopic, w, move |y, p, s| {
+        for ((p, s), &rgb) in p.iter_mut().zip(s.iter_mut()).zip(&pixels[y * w..]) {
             (*p, *s) = (bound(colour::photopic(rgb)), bound(colour::scotopic(rgb)));
         }
     });

@@ -71,12 +71,19 @@ impl StaticOperator {
 
     /// Map a scene (linear Rec. 709 RGB, cd/m²) to display luminance (cd/m²), computing `I_A` with `filter`.
     pub fn map(&self, scene: &Frame, filter: &dyn AdaptationFilter) -> Result<Mapped, ModelError> {
+        self.map_owned(scene.clone(), filter)
+    }
+
+    /// [`StaticOperator::map`] that turns the scene's own buffer into the display frame: one frame less in memory
+    /// (and, in a fresh process, one frame less of page faults).
+    pub fn map_owned(&self, scene: Frame, filter: &dyn AdaptationFilter) -> Result<Mapped, ModelError> {
         self.validate()?;
-        let (photopic, scotopic) = local::luminance_planes(scene);
+        let (photopic, scotopic) = local::luminance_planes(&scene);
         let kernel = self.kernel(scene.width(), scene.height());
         let adaptation = local::adaptation_maps(&photopic, &scotopic, &kernel, filter);
         drop((photopic, scotopic));
-        let display = self.respond(scene, &adaptation);
+        let mut display = scene;
+        self.respond_in_place(&mut display, &adaptation);
         Ok(Mapped { display, adaptation })
     }
 
@@ -92,21 +99,21 @@ impl StaticOperator {
         ]
     }
 
-    /// Eq. (4), (5), (11), (12), (13) for every pixel, given the adaptation maps.
-    pub fn respond(&self, scene: &Frame, adaptation: &AdaptationMaps) -> Frame {
+    /// Eq. (4), (5), (11), (12), (13) for every pixel, given the adaptation maps: the scene (cd/m²) becomes display
+    /// luminance (cd/m²) in place.
+    pub fn respond_in_place(&self, frame: &mut Frame, adaptation: &AdaptationMaps) {
         let sigma_disp = self.display.sigma();
         let (cone, rod) = (adaptation.cone.values(), adaptation.rod.values());
-        let mut out = vec![[0.0f32; 3]; scene.pixels().len()];
-        let w = scene.width();
-        schedule::for_each_row(&mut out, w, |y, row| {
+        let (w, op) = (frame.width(), *self);
+        // `move`: the constants are the closure's own copies, kept in registers (loads through a captured reference
+        // are repeated after every store to the frame).
+        schedule::for_each_row(frame.pixels_mut(), w, move |y, row| {
             let at = y * w..(y + 1) * w;
-            let inputs = scene.pixels()[at.clone()].iter().zip(&cone[at.clone()]).zip(&rod[at]);
-            for (o, ((&rgb, &ia_cone), &ia_rod)) in row.iter_mut().zip(inputs) {
-                let [sigma_cone, sigma_rod, mes] = self.adapted(ia_cone, ia_rod);
-                *o = display::display_pixel(rgb, colour::scotopic(rgb), sigma_cone, sigma_rod, mes, sigma_disp);
+            for (p, (&ia_cone, &ia_rod)) in row.iter_mut().zip(cone[at.clone()].iter().zip(&rod[at])) {
+                let [sigma_cone, sigma_rod, mes] = op.adapted(ia_cone, ia_rod);
+                *p = display::display_pixel(*p, colour::scotopic(*p), sigma_cone, sigma_rod, mes, sigma_disp);
             }
         });
-        Frame::new(scene.width(), scene.height(), out).expect("same size as the scene")
     }
 }
 

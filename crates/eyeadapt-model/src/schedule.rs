@@ -11,9 +11,19 @@ pub fn for_each_row<T: Send>(out: &mut [T], width: usize, f: impl Fn(usize, &mut
     out.par_chunks_mut(width.max(1)).enumerate().for_each(|(y, row)| f(y, row));
 }
 
-/// Map every element of `input` to a new vector in parallel (written once, never zeroed first).
-pub fn map<A: Sync, B: Send>(input: &[A], f: impl Fn(&A) -> B + Sync) -> Vec<B> {
-    input.par_iter().with_min_len(4096).map(&f).collect()
+/// Elements per parallel task of [`map`].
+const MAP_CHUNK: usize = 1 << 14;
+
+/// Map every element of `input` to a new vector in parallel. Each task runs a plain loop over its chunk (which the
+/// compiler vectorizes where `f` allows; an element-by-element parallel collect does not).
+pub fn map<A: Sync, B: Send + Copy + Default>(input: &[A], f: impl Fn(&A) -> B + Sync) -> Vec<B> {
+    let mut out = vec![B::default(); input.len()];
+    out.par_chunks_mut(MAP_CHUNK).zip(input.par_chunks(MAP_CHUNK)).for_each(|(o, i)| {
+        for (o, i) in o.iter_mut().zip(i) {
+            *o = f(i);
+        }
+    });
+    out
 }
 
 /// Run `f(first_row, rows)` on bands of `width`-long rows of `out`, a few bands per thread, in parallel: for passes

@@ -104,8 +104,9 @@ impl AdaptationFilter for BilateralGrid {
         }
 
         // Each pixel's coordinate along ln I, in cells (4 bytes a pixel; [`cell`] splits it where it is used), shared
-        // by the occupancy, the splat and the slice.
-        let zs: Vec<f32> = schedule::map(values, |&v| (ln(v) - z_min) / cell_z);
+        // by the occupancy, the splat and the slice. `move`: the closure holds copies of z_min and cell_z; through
+        // captured references the loop reloads them after every store and does not vectorize (2.7x slower).
+        let zs: Vec<f32> = schedule::map(values, move |&v| (ln(v) - z_min) / cell_z);
         let (rows, _) = row_groups(h, &layout);
         let (occupied, per_row) = occupancy(&zs, &grid_columns(w, &layout), &rows, w, &layout);
         let splatted = splat(values, &zs, w, &layout, occupied, &per_row);
@@ -245,11 +246,11 @@ fn grid_columns(w: usize, l: &Layout) -> Vec<(usize, f32)> {
 }
 
 /// Splat one pixel row along x and `ln I` into the row buffer (its spans were marked by [`row_spans`]).
-fn splat_row(buf: &mut RowBuffer, columns: &[(usize, f32)], zs: &[f32], values: &[f32], gz_len: usize) {
+fn splat_row(cells: &mut [Cell], columns: &[(usize, f32)], zs: &[f32], values: &[f32], gz_len: usize) {
     for ((&(gx, tx), &z), &v) in columns.iter().zip(zs).zip(values) {
         let (gz, tz) = cell(z, gz_len);
         let base = gx * gz_len + gz;
-        let c = &mut buf.cells[base..base + gz_len + 2];
+        let c = &mut cells[base..base + gz_len + 2];
         let (wx0, wx1) = (1.0 - tx, tx);
         let (w00, w01, w10, w11) = (wx0 * (1.0 - tz), wx0 * tz, wx1 * (1.0 - tz), wx1 * tz);
         c[0] = [c[0][0] + w00 * v, c[0][1] + w00];
@@ -285,7 +286,7 @@ fn splat(values: &[f32], zs: &[f32], w: usize, l: &Layout, occupied: Vec<Span>, 
             |buf, (gy, pair)| {
                 for y in groups[gy].clone() {
                     let row = y * w..(y + 1) * w;
-                    splat_row(buf, &columns, &zs[row.clone()], &values[row], l.gz);
+                    splat_row(&mut buf.cells, &columns, &zs[row.clone()], &values[row], l.gz);
                     let ty = rows[y].1;
                     for (g, wy) in [(gy, 1.0 - ty), (gy + 1, ty)] {
                         for (gx, &used) in per_row[y].iter().enumerate() {
@@ -501,6 +502,21 @@ fn blur(splatted: Bands, l: &Layout, kernel: &BilateralKernel, space: &[f32]) ->
     blur_range(&along_y, occupied, &range)
 }
 
+/// Read one pixel row bilinearly in x and `ln I` from its row buffer (`cells`, `gz_len` cells a column). A function
+/// of slices and scalars, not a closure over references, so the compiler keeps `gz_len` in a register.
+fn slice_row(out: &mut [f32], cells: &[Cell], columns: &[(usize, f32)], zs: &[f32], values: &[f32], gz_len: usize) {
+    for (((o, &(gx, tx)), &z), &v) in out.iter_mut().zip(columns).zip(zs).zip(values) {
+        let (gz, tz) = cell(z, gz_len);
+        let base = gx * gz_len + gz;
+        let c = &cells[base..base + gz_len + 2];
+        let (c00, c01, c10, c11) = (c[0], c[1], c[gz_len], c[gz_len + 1]);
+        let (wx0, wx1) = (1.0 - tx, tx);
+        let num = wx0 * ((1.0 - tz) * c00[0] + tz * c01[0]) + wx1 * ((1.0 - tz) * c10[0] + tz * c11[0]);
+        let den = wx0 * ((1.0 - tz) * c00[1] + tz * c01[1]) + wx1 * ((1.0 - tz) * c10[1] + tz * c11[1]);
+        *o = if den > 1e-30 { num / den } else { v };
+    }
+}
+
 /// Trilinear read of `sum(w I) / sum(w)` at every pixel's `(x, y, ln I)`, done separably: for each pixel row the
 /// two grid rows around it are interpolated in y into a row buffer (over the spans of the columns its pixels can
 /// reach), which the pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its
@@ -528,16 +544,7 @@ fn slice(grid: &Bands, values: &[f32], zs: &[f32], w: usize, l: &Layout, per_row
                 }
             }
             let row = y * w..(y + 1) * w;
-            for (((o, &(gx, tx)), &z), &v) in out_row.iter_mut().zip(&columns).zip(&zs[row.clone()]).zip(&values[row]) {
-                let (gz, tz) = cell(z, l.gz);
-                let base = gx * l.gz + gz;
-                let c = &buf.cells[base..base + l.gz + 2];
-                let (c00, c01, c10, c11) = (c[0], c[1], c[l.gz], c[l.gz + 1]);
-                let (wx0, wx1) = (1.0 - tx, tx);
-                let num = wx0 * ((1.0 - tz) * c00[0] + tz * c01[0]) + wx1 * ((1.0 - tz) * c10[0] + tz * c11[0]);
-                let den = wx0 * ((1.0 - tz) * c00[1] + tz * c01[1]) + wx1 * ((1.0 - tz) * c10[1] + tz * c11[1]);
-                *o = if den > 1e-30 { num / den } else { v };
-            }
+            slice_row(out_row, &buf.cells, &columns, &zs[row.clone()], &values[row], l.gz);
             buf.clear(l.gz);
         },
     );
