@@ -54,9 +54,11 @@ impl Default for BilateralGrid {
 #[inline]
 fn cell(coord: f32, last: usize) -> (usize, f32) {
     let c = coord.max(0.0);
-    // Truncation is floor for c >= 0 (and avoids a libm call).
-    let i = (c as usize).min(last.saturating_sub(2));
-    (i, (c - i as f32).clamp(0.0, 1.0))
+    // Truncation is floor for c >= 0 (and avoids a libm call). Through u32, not usize: f32 <-> u32 are single
+    // instructions on x86-64, f32 <-> usize are not (this sits on the splat's and the slice's critical path); the
+    // grid has far fewer than 2^32 cells along an axis (MAX_CELLS).
+    let i = (c as u32).min(last.saturating_sub(2) as u32);
+    (i as usize, (c - i as f32).clamp(0.0, 1.0))
 }
 
 struct Layout {
