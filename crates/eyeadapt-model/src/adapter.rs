@@ -184,7 +184,18 @@ impl<'f> Adapter<'f> {
     /// Eq. (4) and (11) on the frame's adaptation maps: the fully adapted `[sigma_cone, sigma_rod, mes]` of each
     /// pixel, computed as the static operator does.
     fn targets(&self, maps: &AdaptationMaps) -> Vec<[f32; 3]> {
-        maps.cone.values().iter().zip(maps.rod.values()).map(|(&c, &r)| self.operator.adapted(c, r)).collect()
+        let (cone, rod, op, w) = (maps.cone.values(), maps.rod.values(), self.operator, maps.cone.width());
+        let mut out = vec![[0.0f32; 3]; cone.len()];
+        let runs = || [vec![0.0f32; w], vec![0.0; w], vec![0.0; w]];
+        schedule::for_each_band(&mut out, w, runs, move |s, y, row| {
+            let at = y * w..(y + 1) * w;
+            let [sigma_cone, sigma_rod, mes] = s;
+            op.adapted_run(&cone[at.clone()], &rod[at], [sigma_cone, sigma_rod, mes]);
+            for (o, ((&sc, &sr), &m)) in row.iter_mut().zip(sigma_cone.iter().zip(sigma_rod.iter()).zip(mes.iter())) {
+                *o = [sc, sr, m];
+            }
+        });
+        out
     }
 
     /// The display frame for `scene` (linear Rec. 709, cd/m²) seen at time `t` (s), updating the state.
@@ -215,13 +226,15 @@ impl<'f> Adapter<'f> {
         let (op, course) = (self.operator, self.course);
         let sigma_disp = op.display.sigma();
         let mut out = vec![[0.0f32; 3]; w * h];
-        schedule::for_each_row_pair(&mut out, &mut state.courses, w, |y, out_row, course_row| {
-            for (x, (o, c)) in out_row.iter_mut().zip(course_row.iter_mut()).enumerate() {
-                let i = y * w + x;
-                let rgb = scene.pixels()[i];
-                let sigma_cone = c[0].update(targets[i][0], t, System::Cone, &op.cone, course);
-                let sigma_rod = c[1].update(targets[i][1], t, System::Rod, &op.rod, course);
-                *o = display_pixel(rgb, colour::scotopic(rgb), sigma_cone, sigma_rod, targets[i][2], sigma_disp);
+        let (pixels, targets) = (scene.pixels(), &targets[..]);
+        // `move`: constants copied into the closure, kept in registers (see `StaticOperator::respond_in_place`).
+        schedule::for_each_row_pair(&mut out, &mut state.courses, w, move |y, out_row, course_row| {
+            let at = y * w..(y + 1) * w;
+            let inputs = pixels[at.clone()].iter().zip(&targets[at]);
+            for ((o, c), (&rgb, target)) in out_row.iter_mut().zip(course_row.iter_mut()).zip(inputs) {
+                let sigma_cone = c[0].update(target[0], t, System::Cone, &op.cone, course);
+                let sigma_rod = c[1].update(target[1], t, System::Rod, &op.rod, course);
+                *o = display_pixel(rgb, colour::scotopic(rgb), sigma_cone, sigma_rod, target[2], sigma_disp);
             }
         });
         self.state = Some(state);
