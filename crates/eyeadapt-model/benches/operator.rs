@@ -40,7 +40,9 @@ fn stages(c: &mut Criterion) {
     g.bench_function("response/1024x1024", |b| {
         b.iter_batched_ref(|| s.clone(), |f| op.respond_in_place(f, &mapped.adaptation), BatchSize::LargeInput)
     });
-    g.bench_function("display_sdr/1024x1024", |b| b.iter(|| op.display.frame_to_sdr(mapped.display.clone())));
+    g.bench_function("display_sdr/1024x1024", |b| {
+        b.iter_batched(|| mapped.display.clone(), |f| op.display.frame_to_sdr(f), BatchSize::LargeInput)
+    });
     let small = scene(256, 256);
     let (photopic, _) = local::luminance_planes(&small);
     let kernel = op.kernel(256, 256);

@@ -186,13 +186,11 @@ impl<'f> Adapter<'f> {
     fn targets(&self, maps: &AdaptationMaps) -> Vec<[f32; 3]> {
         let (cone, rod, op, w) = (maps.cone.values(), maps.rod.values(), self.operator, maps.cone.width());
         let mut out = vec![[0.0f32; 3]; cone.len()];
-        let runs = || [vec![0.0f32; w], vec![0.0; w], vec![0.0; w]];
-        schedule::for_each_band(&mut out, w, runs, move |s, y, row| {
+        // `move`: the operator is the closure's own copy (see `StaticOperator::respond_in_place`).
+        schedule::for_each_row(&mut out, w, move |y, row| {
             let at = y * w..(y + 1) * w;
-            let [sigma_cone, sigma_rod, mes] = s;
-            op.adapted_run(&cone[at.clone()], &rod[at], [sigma_cone, sigma_rod, mes]);
-            for (o, ((&sc, &sr), &m)) in row.iter_mut().zip(sigma_cone.iter().zip(sigma_rod.iter()).zip(mes.iter())) {
-                *o = [sc, sr, m];
+            for (o, (&c, &r)) in row.iter_mut().zip(cone[at.clone()].iter().zip(&rod[at])) {
+                *o = op.adapted(c, r);
             }
         });
         out

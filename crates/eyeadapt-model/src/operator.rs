@@ -87,20 +87,16 @@ impl StaticOperator {
         Ok(Mapped { display, adaptation })
     }
 
-    /// Eq. (4) and (11) for a run of pixels: `sigma_cone`, `sigma_rod` and `mes` for the adaptation luminances of
-    /// cones and rods (cd/m²). One logarithm per receptor serves both equations ([`fastmath`], errors stated there).
-    /// Plain loops over f32 runs: the fast logarithm and exponential have no branch, so the compiler vectorizes them
-    /// (a pixel at a time, with the results interleaved, it did not: 5x slower).
-    pub fn adapted_run(&self, ia_cone: &[f32], ia_rod: &[f32], [sigma_cone, sigma_rod, mes]: [&mut [f32]; 3]) {
-        let (cone, rod) = (self.cone, self.rod);
-        for ((s, m), &i) in sigma_cone.iter_mut().zip(mes.iter_mut()).zip(ia_cone) {
-            let ln = fastmath::ln(i);
-            *s = cone.half_saturation_ln(ln);
-            *m = mesopic_factor_log10(ln * std::f32::consts::LOG10_E);
-        }
-        for (s, &i) in sigma_rod.iter_mut().zip(ia_rod) {
-            *s = rod.half_saturation_ln(fastmath::ln(i));
-        }
+    /// Eq. (4) and (11) at one pixel: `[sigma_cone, sigma_rod, mes]` for the adaptation luminances of cones and rods
+    /// (cd/m²). One logarithm per receptor serves both equations ([`fastmath`], errors stated there).
+    #[inline(always)] // inlined, the per-pixel loops around it vectorize (called, they ran 3x slower)
+    pub fn adapted(&self, ia_cone: f32, ia_rod: f32) -> [f32; 3] {
+        let (ln_cone, ln_rod) = (fastmath::ln(ia_cone), fastmath::ln(ia_rod));
+        [
+            self.cone.half_saturation_ln(ln_cone),
+            self.rod.half_saturation_ln(ln_rod),
+            mesopic_factor_log10(ln_cone * std::f32::consts::LOG10_E),
+        ]
     }
 
     /// Eq. (4), (5), (11), (12), (13) for every pixel, given the adaptation maps: the scene (cd/m²) becomes display
@@ -111,20 +107,13 @@ impl StaticOperator {
         let (w, op) = (frame.width(), *self);
         // `move`: the constants are the closure's own copies, kept in registers (loads through a captured reference
         // are repeated after every store to the frame).
-        schedule::for_each_band(
-            frame.pixels_mut(),
-            w,
-            || [vec![0.0f32; w], vec![0.0; w], vec![0.0; w]],
-            move |s, y, row| {
-                let at = y * w..(y + 1) * w;
-                let [sigma_cone, sigma_rod, mes] = s;
-                op.adapted_run(&cone[at.clone()], &rod[at], [sigma_cone, sigma_rod, mes]);
-                for (p, ((&sc, &sr), &m)) in row.iter_mut().zip(sigma_cone.iter().zip(sigma_rod.iter()).zip(mes.iter()))
-                {
-                    *p = display::display_pixel(*p, colour::scotopic(*p), sc, sr, m, sigma_disp);
-                }
-            },
-        );
+        schedule::for_each_row(frame.pixels_mut(), w, move |y, row| {
+            let at = y * w..(y + 1) * w;
+            for (p, (&ia_cone, &ia_rod)) in row.iter_mut().zip(cone[at.clone()].iter().zip(&rod[at])) {
+                let [sigma_cone, sigma_rod, mes] = op.adapted(ia_cone, ia_rod);
+                *p = display::display_pixel(*p, colour::scotopic(*p), sigma_cone, sigma_rod, mes, sigma_disp);
+            }
+        });
     }
 }
 
@@ -148,20 +137,16 @@ mod tests {
     }
 
     #[test]
-    fn adapted_run_matches_eq_4_and_11_pixel_by_pixel() {
-        // 1e-6 to 1e8 cd/m², 7 decades of rods below the cones; an odd length (no multiple of any vector width).
-        let ia: Vec<f32> = (0..1001).map(|k| 10f32.powf(-6.0 + 14.0 * k as f32 / 1000.0)).collect();
-        let rod: Vec<f32> = ia.iter().map(|v| v * 0.4).collect();
-        let mut runs = [vec![0.0; ia.len()], vec![0.0; ia.len()], vec![0.0; ia.len()]];
+    fn adapted_matches_eq_4_and_11() {
+        // 1e-6 to 1e8 cd/m² (the fast logarithm and exponential against the standard library's), rods 0.4 of it.
         let op = StaticOperator::default();
-        let [a, b, c] = &mut runs;
-        op.adapted_run(&ia, &rod, [a, b, c]);
-        for (k, (&i, &r)) in ia.iter().zip(&rod).enumerate() {
-            let sigma_cone = op.cone.half_saturation(i);
-            let sigma_rod = op.rod.half_saturation(r);
-            assert!((runs[0][k] / sigma_cone - 1.0).abs() < 1e-5, "{i}: {} vs {sigma_cone}", runs[0][k]);
-            assert!((runs[1][k] / sigma_rod - 1.0).abs() < 1e-5, "{r}: {} vs {sigma_rod}", runs[1][k]);
-            assert!((runs[2][k] - crate::mesopic::mesopic_factor(i)).abs() < 1e-5, "{i}: mes {}", runs[2][k]);
+        for k in 0..1001 {
+            let i = 10f32.powf(-6.0 + 14.0 * k as f32 / 1000.0);
+            let [sigma_cone, sigma_rod, mes] = op.adapted(i, 0.4 * i);
+            let (cone, rod) = (op.cone.half_saturation(i), op.rod.half_saturation(0.4 * i));
+            assert!((sigma_cone / cone - 1.0).abs() < 1e-5, "{i}: {sigma_cone} vs {cone}");
+            assert!((sigma_rod / rod - 1.0).abs() < 1e-5, "{i}: {sigma_rod} vs {rod}");
+            assert!((mes - crate::mesopic::mesopic_factor(i)).abs() < 1e-5, "{i}: mes {mes}");
         }
     }
 
