@@ -71,25 +71,27 @@ impl Display {
     /// [`Display::to_sdr`] for every pixel of a frame of display luminance, in place (a second frame-sized buffer
     /// would cost its memory and, in a fresh process, a page fault every 4 KiB).
     pub fn frame_to_sdr(&self, frame: Frame) -> Vec<[f32; 3]> {
-        let mut pixels = frame.into_pixels();
-        crate::schedule::for_each_row(&mut pixels, 4096, |_, run| run.iter_mut().for_each(|p| *p = self.to_sdr(*p)));
+        let (mut pixels, display) = (frame.into_pixels(), *self);
+        // `move`: the closure's own copy of the display, kept in registers (see `StaticOperator::respond_in_place`).
+        crate::schedule::for_each_row(&mut pixels, 4096, move |_, run| {
+            run.iter_mut().for_each(|p| *p = display.to_sdr(*p));
+        });
         pixels
     }
 
     /// Display luminance (cd/m²) to a display-relative linear value in [0, 1] for an SDR encoder: divide by the
     /// peak, then the shoulder or the clip.
+    #[inline]
     pub fn to_sdr(&self, rgb: [f32; 3]) -> [f32; 3] {
         let v = rgb.map(|c| (c / self.peak).max(0.0));
         match self.highlights {
             Highlights::Clip => v.map(|c| c.min(1.0)),
             Highlights::Shoulder => {
-                let m = v[0].max(v[1]).max(v[2]);
-                if m <= self.knee {
-                    v
-                } else {
-                    let k = shoulder(m, self.knee) / m;
-                    v.map(|c| (c * k).min(1.0))
-                }
+                // Without a branch (pixels on both sides of the knee mix in a picture; mispredicted, the branch cost
+                // more than the power): at or below the knee `shoulder_above(knee) / knee` is exactly 1.
+                let over = v[0].max(v[1]).max(v[2]).max(self.knee);
+                let k = shoulder_above(over, self.knee) / over;
+                v.map(|c| (c * k).min(1.0))
             }
         }
     }
@@ -106,8 +108,14 @@ pub fn shoulder(v: f32, k: f32) -> f32 {
     if v <= k {
         v
     } else {
-        k + (1.0 - k) * (1.0 - crate::fastmath::powf(v / k, -k / (1.0 - k)))
+        shoulder_above(v, k)
     }
+}
+
+/// The shoulder's curve for `v >= k`; exactly `k` at `v = k` (the fast power of 1 is exactly 1).
+#[inline]
+fn shoulder_above(v: f32, k: f32) -> f32 {
+    k + (1.0 - k) * (1.0 - crate::fastmath::powf(v / k, -k / (1.0 - k)))
 }
 
 /// Ledda et al. 2004, Eq. (12), (13) and the colour rule after them, for one pixel:
@@ -151,6 +159,16 @@ mod tests {
             let s = shoulder(i as f32 * 0.01, k);
             assert!(s >= last);
             last = s;
+        }
+    }
+
+    #[test]
+    fn below_the_knee_the_sdr_value_is_the_scaled_one_exactly() {
+        let d = Display::default();
+        assert_eq!(shoulder_above(d.knee, d.knee), d.knee);
+        for v in [0.0, 1e-9, 0.01, 0.3, 0.59, d.knee] {
+            let rgb = [v * d.peak, 0.5 * v * d.peak, 0.0];
+            assert_eq!(d.to_sdr(rgb), rgb.map(|c| c / d.peak), "{v}");
         }
     }
 

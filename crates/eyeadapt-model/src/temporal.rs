@@ -72,12 +72,14 @@ pub enum TimeCourse {
 }
 
 /// Ledda et al. 2004, Eq. (17): `K = 12 - 0.0006 E`, with `E` (Eq. 16, cd/m²·s) capped at [`MAX_ENERGY`].
+#[inline]
 pub fn k_from_energy(energy: f64) -> f64 {
     12.0 - 0.0006 * energy.clamp(0.0, MAX_ENERGY)
 }
 
 /// Eq. (14) normalised by Table 1: the share of the way still to go after `t` seconds of a dark-adaptation curve of
 /// length `tau`, `(e^(K/t) - e^(K/tau)) / (e^K - e^(K/tau))`; 1 before `t = 1 s`, 0 after `tau`.
+#[inline]
 fn paper_dark(t: f64, tau: f64, k: f64) -> f64 {
     if t <= 1.0 {
         return 1.0;
@@ -90,6 +92,7 @@ fn paper_dark(t: f64, tau: f64, k: f64) -> f64 {
 }
 
 /// Eq. (15) normalised by Table 1: `1 - ln t / ln rho`; 1 before 1 s, 0 after `rho` (`K` cancels).
+#[inline]
 fn paper_light(t: f64, rho: f64) -> f64 {
     if t <= 1.0 {
         1.0
@@ -102,6 +105,7 @@ fn paper_light(t: f64, rho: f64) -> f64 {
 
 /// The printed time course: `f(t)` of Eq. (14)/(15) for `system`, `t` seconds after the change, with pre-adaptation
 /// energy `energy` (cd/m²·s). Rods in the dark follow the cones' curve shape on `t - tau_cone`.
+#[inline]
 pub fn paper_fraction(system: System, direction: Direction, t: f64, energy: f64) -> f64 {
     let k = k_from_energy(energy);
     match (direction, system) {
@@ -142,12 +146,14 @@ impl Fitted {
 }
 
 /// Strength of the pre-adaptation, 0 (none) to 1 (`E` at its cap): `(12 - K) / (12 - K_min)`.
+#[inline]
 fn strength(energy: f64) -> f64 {
     energy.clamp(0.0, MAX_ENERGY) / MAX_ENERGY
 }
 
 /// The fitted time course: `f(t)` as a fraction of the distance in `log sigma` still to go (see [`Fitted`]);
 /// `log_ratio` is that distance at the start, `|log10(sigma_in / sigma_fin)|` (the rod branch runs at a fixed rate).
+#[inline]
 pub fn fitted_fraction(system: System, direction: Direction, t: f64, energy: f64, log_ratio: f64) -> f64 {
     let t = t.max(0.0);
     let s = strength(energy);
@@ -172,6 +178,7 @@ pub fn fitted_fraction(system: System, direction: Direction, t: f64, energy: f64
 
 impl TimeCourse {
     /// `f(t)` of this time course; `log_ratio = |log10(sigma_in / sigma_fin)|` (used by the fitted rods only).
+    #[inline]
     pub fn fraction(self, system: System, direction: Direction, t: f64, energy: f64, log_ratio: f64) -> f64 {
         match self {
             Self::Paper => paper_fraction(system, direction, t, energy),
@@ -194,6 +201,7 @@ impl TimeCourse {
 
     /// Seconds after which `f` is 0 (or below 10^-6) for every energy, for a change of up to `log_ratio` log10
     /// units.
+    #[inline]
     pub fn length(self, log_ratio: f64) -> f64 {
         match self {
             Self::Paper => TAU_CONE + TAU_ROD,
