@@ -109,15 +109,15 @@ impl AdaptationFilter for BilateralGrid {
         // by the occupancy, the splat and the slice. `move`: the closure holds copies of z_min and cell_z; through
         // captured references the loop reloads them after every store and does not vectorize (2.7x slower).
         let zs: Vec<f32> = schedule::map(values, move |&v| (ln(v) - z_min) / cell_z);
-        let (rows, _) = row_groups(h, &layout);
-        let (occupied, per_row) = occupancy(&zs, &grid_columns(w, &layout), &rows, w, &layout);
-        let splatted = splat(values, &zs, w, &layout, occupied, &per_row);
+        let placement = Placement::new(w, h, &layout);
+        let (occupied, per_row) = occupancy(&zs, &placement, w, &layout);
+        let splatted = splat(values, &zs, &placement, &layout, occupied, &per_row);
         // Spatial Gaussian in cells, narrowed by the splat and slice tents (variance 1/6 cell² each).
         let sigma_cells = kernel.sigma_s / layout.cell_px;
         let sigma_blur = (sigma_cells * sigma_cells - 1.0 / 3.0).max(0.25).sqrt();
         let grid = blur(splatted, &layout, kernel, &gaussian_taps(sigma_blur));
 
-        let out = slice(&grid, values, &zs, w, &layout, &per_row);
+        let out = slice(&grid, values, &zs, &placement, &layout, &per_row);
         Plane::new(w, h, out).expect("same size as the input")
     }
 }
@@ -182,16 +182,28 @@ impl RowBuffer {
     }
 }
 
-/// The grid row `gy` below each pixel row and the weight `ty` of the row above it, with the pixel rows grouped by
-/// `gy` (rows are monotone, so each group is a range).
-fn row_groups(h: usize, l: &Layout) -> (Vec<(usize, f32)>, Vec<std::ops::Range<usize>>) {
-    let rows: Vec<(usize, f32)> = (0..h).map(|y| cell(y as f32 / l.cell_px, l.gh)).collect();
-    let mut groups = vec![0..0; l.gh];
-    for (y, &(gy, _)) in rows.iter().enumerate() {
-        let g = &mut groups[gy];
-        *g = if g.start == g.end { y..y + 1 } else { g.start..y + 1 };
+/// Where the pixels fall on the grid's spatial axes (computed once per filter, shared by the occupancy, the splat
+/// and the slice).
+struct Placement {
+    /// The grid row `gy` below each pixel row and the weight `ty` of the row above it.
+    rows: Vec<(usize, f32)>,
+    /// The pixel rows grouped by `gy` (rows are monotone, so each group is a range).
+    groups: Vec<std::ops::Range<usize>>,
+    /// Each pixel column's lower grid column and the weight of the upper one.
+    columns: Vec<(usize, f32)>,
+}
+
+impl Placement {
+    fn new(w: usize, h: usize, l: &Layout) -> Self {
+        let rows: Vec<(usize, f32)> = (0..h).map(|y| cell(y as f32 / l.cell_px, l.gh)).collect();
+        let mut groups = vec![0..0; l.gh];
+        for (y, &(gy, _)) in rows.iter().enumerate() {
+            let g = &mut groups[gy];
+            *g = if g.start == g.end { y..y + 1 } else { g.start..y + 1 };
+        }
+        let columns = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
+        Self { rows, groups, columns }
     }
-    (rows, groups)
 }
 
 /// The `ln I` runs of pixel row `y` per grid column: pixel `x` touches cells `gz`, `gz + 1` of columns `gx`,
@@ -225,7 +237,8 @@ fn mark(used: &mut [Span], (gx, span): (usize, Span)) {
 /// below and above it), and each pixel row's spans.
 type Occupancy = (Vec<Span>, Vec<Vec<Span>>);
 
-fn occupancy(zs: &[f32], columns: &[(usize, f32)], rows: &[(usize, f32)], w: usize, l: &Layout) -> Occupancy {
+fn occupancy(zs: &[f32], p: &Placement, w: usize, l: &Layout) -> Occupancy {
+    let (columns, rows) = (&p.columns, &p.rows);
     let per_row: Vec<Vec<Span>> = (0..rows.len())
         .into_par_iter()
         .with_min_len(16)
@@ -240,11 +253,6 @@ fn occupancy(zs: &[f32], columns: &[(usize, f32)], rows: &[(usize, f32)], w: usi
         }
     }
     (spans, per_row)
-}
-
-/// Each pixel column's lower grid column and the weight of the upper one.
-fn grid_columns(w: usize, l: &Layout) -> Vec<(usize, f32)> {
-    (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect()
 }
 
 /// Splat one pixel row along x and `ln I` into the row buffer (its spans were marked by [`row_spans`]).
@@ -266,9 +274,8 @@ fn splat_row(cells: &mut [Cell], columns: &[(usize, f32)], zs: &[f32], values: &
 /// pixel row is splatted along x and `ln I` into a row buffer, which is then added to the grid rows below and above
 /// it. Pixel rows are grouped by the grid row below them; groups of one parity write disjoint pairs of grid rows,
 /// so they run in parallel, and every cell receives its sums in the same order whatever the number of threads.
-fn splat(values: &[f32], zs: &[f32], w: usize, l: &Layout, occupied: Vec<Span>, per_row: &[Vec<Span>]) -> Bands {
-    let (rows, groups) = row_groups(values.len() / w, l);
-    let columns = grid_columns(w, l);
+fn splat(values: &[f32], zs: &[f32], p: &Placement, l: &Layout, occupied: Vec<Span>, per_row: &[Vec<Span>]) -> Bands {
+    let (rows, groups, columns, w) = (&p.rows, &p.groups, &p.columns, p.columns.len());
     let mut grid = Bands::new(occupied);
     let row_start: Vec<usize> =
         (0..=l.gh).map(|gy| grid.start.get(gy * l.gw).copied().unwrap_or(grid.cells.len())).collect();
@@ -288,7 +295,7 @@ fn splat(values: &[f32], zs: &[f32], w: usize, l: &Layout, occupied: Vec<Span>, 
             |buf, (gy, pair)| {
                 for y in groups[gy].clone() {
                     let row = y * w..(y + 1) * w;
-                    splat_row(&mut buf.cells, &columns, &zs[row.clone()], &values[row], l.gz);
+                    splat_row(&mut buf.cells, columns, &zs[row.clone()], &values[row], l.gz);
                     let ty = rows[y].1;
                     for (g, wy) in [(gy, 1.0 - ty), (gy + 1, ty)] {
                         for (gx, &used) in per_row[y].iter().enumerate() {
@@ -523,11 +530,9 @@ fn slice_row(out: &mut [f32], cells: &[Cell], columns: &[(usize, f32)], zs: &[f3
 /// two grid rows around it are interpolated in y into a row buffer (over the spans of the columns its pixels can
 /// reach), which the pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its
 /// own value.
-fn slice(grid: &Bands, values: &[f32], zs: &[f32], w: usize, l: &Layout, per_row: &[Vec<Span>]) -> Vec<f32> {
-    let h = values.len() / w;
-    let (rows, _) = row_groups(h, l);
-    let columns = grid_columns(w, l);
-    let mut out = vec![0.0f32; w * h];
+fn slice(grid: &Bands, values: &[f32], zs: &[f32], p: &Placement, l: &Layout, per_row: &[Vec<Span>]) -> Vec<f32> {
+    let (rows, columns, w) = (&p.rows, &p.columns, p.columns.len());
+    let mut out = vec![0.0f32; values.len()];
     schedule::for_each_band(
         &mut out,
         w,
@@ -546,7 +551,7 @@ fn slice(grid: &Bands, values: &[f32], zs: &[f32], w: usize, l: &Layout, per_row
                 }
             }
             let row = y * w..(y + 1) * w;
-            slice_row(out_row, &buf.cells, &columns, &zs[row.clone()], &values[row], l.gz);
+            slice_row(out_row, &buf.cells, columns, &zs[row.clone()], &values[row], l.gz);
             buf.clear(l.gz);
         },
     );
