@@ -30,8 +30,10 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
         None => vec![args.output.clone()],
     };
     crate::map::refuse_existing(outputs.iter().map(|p| p.as_path()), overwrite)?;
-    // Calibration: resolved on the first frame, then kept, so a change of light stays a change of light.
-    let scale = scene::load(&files[0], &args.input)?.calibration.scale;
+    // Calibration: resolved on the first frame, then kept, so a change of light stays a change of light. The first
+    // frame, read for it, is the first one mapped (not read twice).
+    let first = scene::load(&files[0], &args.input)?;
+    let scale = first.calibration.scale;
     let filter = args.model.filter();
     let mut adapter = Adapter::new(op, filter.as_ref(), args.time_course.course())?;
     match &args.start_adapted_to {
@@ -62,7 +64,10 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
         let (out_tx, out_rx) = sync_channel::<Option<(usize, Frame)>>(2);
         let files = &files;
         s.spawn(move || {
-            for path in files {
+            if frames_tx.send(Ok(first.frame)).is_err() {
+                return;
+            }
+            for path in &files[1..] {
                 let frame = eyeadapt_io::read(path, &input.read_options()).map_err(anyhow::Error::from).map(|img| {
                     let mut f = img.frame;
                     calibration::to_luminance(&mut f, scale);
