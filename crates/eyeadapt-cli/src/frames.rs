@@ -144,8 +144,7 @@ impl FrameSink {
             }
             Self::Images { format: OutputFormat::Sdr(f), .. } => {
                 let f = *f;
-                let sdr = display.frame_to_sdr(frame);
-                eyeadapt_io::write_sdr(&self.image_path(index).expect("images"), w, h, &sdr, f)?
+                eyeadapt_io::write_display_sdr(&self.image_path(index).expect("images"), &frame, display, f)?;
             }
             Self::Video { path, fps, ten_bit, preset, writer } => {
                 if writer.is_none() {

@@ -8,7 +8,6 @@ use eyeadapt_model::filter::AdaptationFilter;
 use eyeadapt_model::mesopic::mesopic_factor;
 use eyeadapt_model::{Plane, StaticOperator};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -108,13 +107,6 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
     Ok(jobs)
 }
 
-/// Share of pixels whose largest channel reaches the top code (255) of an 8-bit display.
-fn clipped_fraction(sdr: &[[f32; 3]]) -> f32 {
-    let top = eyeadapt_io::sdr::srgb_decode(254.5 / 255.0);
-    let clipped = sdr.par_iter().with_min_len(1 << 16).filter(|p| p[0].max(p[1]).max(p[2]) >= top).count();
-    clipped as f32 / sdr.len() as f32
-}
-
 fn map_one(
     job: &Job,
     args: &MapArgs,
@@ -139,9 +131,8 @@ fn map_one(
     let eyeadapt_model::Mapped { display, adaptation } = mapped;
     match job.format {
         OutputFormat::Sdr(f) => {
-            let sdr = op.display.frame_to_sdr(display);
-            clipped = Some(clipped_fraction(&sdr));
-            eyeadapt_io::write_sdr(&job.output, w, h, &sdr, f)?;
+            let at_top = eyeadapt_io::write_display_sdr(&job.output, &display, &op.display, f)?;
+            clipped = Some(at_top as f32 / (w * h).max(1) as f32);
         }
         OutputFormat::Exr => eyeadapt_io::write_exr(&job.output, &display, Some(1.0))?,
     }

@@ -5,11 +5,11 @@ use crate::error::{Error, ErrorKind, Result};
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
-/// Write `path` atomically with `write`, which receives a buffered, seekable writer.
-pub fn write_atomically(
+/// Write `path` atomically with `write`, which receives a buffered, seekable writer; returns what `write` returned.
+pub fn write_atomically<T>(
     path: &Path,
-    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> std::result::Result<(), ErrorKind>,
-) -> Result<()> {
+    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> std::result::Result<T, ErrorKind>,
+) -> Result<T> {
     let err = |k: ErrorKind| Error::new(path, k);
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
@@ -21,15 +21,16 @@ pub fn write_atomically(
     #[cfg(unix)]
     builder.permissions(permissions(path));
     let mut tmp = builder.tempfile_in(dir).map_err(|e| err(e.into()))?;
-    {
+    let written = {
         let mut buf = BufWriter::new(tmp.as_file_mut());
-        write(&mut buf).map_err(err)?;
+        let written = write(&mut buf).map_err(err)?;
         buf.flush().map_err(|e| err(e.into()))?;
         buf.rewind().map_err(|e| err(e.into()))?;
-    }
+        written
+    };
     tmp.as_file().sync_all().map_err(|e| err(e.into()))?;
     tmp.persist(path).map_err(|e| err(e.error.into()))?;
-    Ok(())
+    Ok(written)
 }
 
 /// The permissions of the file being replaced, or rw-r--r-- for a new one (a temporary file is created rw-------).
@@ -48,7 +49,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let target = dir.path().join("out.bin");
         std::fs::write(&target, b"old").unwrap();
-        let r = write_atomically(&target, |w| {
+        let r = write_atomically(&target, |w| -> std::result::Result<(), ErrorKind> {
             w.write_all(b"half").unwrap();
             Err(ErrorKind::Invalid("boom".into()))
         });

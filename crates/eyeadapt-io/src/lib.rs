@@ -35,6 +35,7 @@ pub use sdr::SdrFormat;
 
 use eyeadapt_model::calibration::FileCalibration;
 use eyeadapt_model::colour::{self, Chromaticities};
+use eyeadapt_model::display::Display;
 use eyeadapt_model::{Frame, Plane};
 use rayon::prelude::*;
 use std::path::Path;
@@ -329,9 +330,23 @@ impl OutputFormat {
     }
 }
 
-/// Write an SDR image (`pixels`: linear display-relative RGB in [0, 1]) atomically.
-pub fn write_sdr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]], format: SdrFormat) -> Result<()> {
-    atomic::write_atomically(path, |w| sdr::encode(w, width, height, pixels, format))
+/// Write an SDR image (`pixels`: linear display-relative RGB in [0, 1]) atomically; returns the number of pixels with
+/// a channel at the top code.
+pub fn write_sdr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]], format: SdrFormat) -> Result<usize> {
+    atomic::write_atomically(path, |w| sdr::encode(w, width, height, pixels, format, |p| p))
+}
+
+/// [`write_sdr`] of a frame of display luminance (cd/m²): each pixel goes through [`Display::to_sdr`] as it is
+/// quantized, band by band while the band before is compressed (no display-relative copy of the frame). Returns
+/// the number of pixels with a channel at the top code.
+pub fn write_display_sdr(path: &Path, frame: &Frame, display: &Display, format: SdrFormat) -> Result<usize> {
+    let (w, h, display) = (frame.width(), frame.height(), *display);
+    atomic::write_atomically(path, |out| {
+        let mut encoded = std::io::Cursor::new(Vec::new());
+        let n = sdr::encode(&mut encoded, w, h, frame.pixels(), format, move |p| display.to_sdr(p))?;
+        std::io::Write::write_all(out, encoded.get_ref())?;
+        Ok(n)
+    })
 }
 
 /// Write linear RGB as a half-float EXR, atomically; `white_luminance` is the cd/m² of (1, 1, 1) (`Some(1.0)` for
@@ -352,6 +367,39 @@ pub fn write_planes(path: &Path, planes: &[(&str, &Plane)]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn decode_png(path: &Path) -> Vec<u8> {
+        let mut reader =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap())).read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        buf.truncate(info.buffer_size());
+        buf
+    }
+
+    #[test]
+    fn display_frame_written_band_by_band_equals_the_converted_frame_written_whole() {
+        // 700 x 600: more than one band of the PNG writer; display luminance from black to 20x the peak.
+        let (w, h) = (700, 600);
+        let display = Display::default();
+        let pixels: Vec<[f32; 3]> = (0..w * h)
+            .map(|i| {
+                let l = display.peak * 20.0 * (i as f32 / (w * h) as f32).powi(3);
+                [l, 0.7 * l, 0.2 * l]
+            })
+            .collect();
+        let frame = Frame::new(w, h, pixels).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
+        let top = write_display_sdr(&a, &frame, &display, SdrFormat::Png8).unwrap();
+        let sdr = display.frame_to_sdr(frame.clone());
+        write_sdr(&b, w, h, &sdr, SdrFormat::Png8).unwrap();
+        let (codes_a, codes_b) = (decode_png(&a), decode_png(&b));
+        assert_eq!(codes_a, codes_b);
+        let expected = codes_b.chunks_exact(3).filter(|c| c.contains(&255)).count();
+        assert!(expected > 1000 && expected < w * h, "{expected}");
+        assert_eq!(top, expected);
+    }
 
     #[test]
     fn sanitize_by_hand() {

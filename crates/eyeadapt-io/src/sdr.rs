@@ -46,13 +46,29 @@ pub enum SdrFormat {
 /// Pixels per parallel chunk of the quantisers.
 const CHUNK: usize = 16_384;
 
-/// sRGB codes of every channel, channel-interleaved, computed in parallel.
-fn quantize<T: Copy + Default + Send>(pixels: &[[f32; 3]], code: impl Fn(f32) -> T + Sync) -> Vec<T> {
+/// Pixels made display-relative at a time within a chunk (3 KiB on the stack).
+const BLOCK: usize = 256;
+
+/// sRGB codes of every channel, channel-interleaved, computed in parallel: `relative` makes each pixel
+/// display-relative linear (the identity for pixels that are already), `code` quantizes a channel.
+fn quantize<T: Copy + Default + Send>(
+    pixels: &[[f32; 3]],
+    relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy,
+    code: impl Fn(f32) -> T + Sync,
+) -> Vec<T> {
     let mut out = vec![T::default(); pixels.len() * 3];
-    schedule::for_each_row(&mut out, 3 * CHUNK, |k, codes| {
-        for (c, p) in codes.chunks_exact_mut(3).zip(&pixels[k * CHUNK..]) {
-            for (c, &v) in c.iter_mut().zip(p) {
-                *c = code(v);
+    schedule::for_each_row(&mut out, 3 * CHUNK, move |k, codes| {
+        // `relative` first over a small block (a plain loop over pixels, which vectorizes), then the codes (table
+        // lookups, which do not): fused per pixel, the two ran 2x slower than apart.
+        let mut block = [[0.0f32; 3]; BLOCK];
+        for (codes, pixels) in codes.chunks_mut(3 * BLOCK).zip(pixels[k * CHUNK..].chunks(BLOCK)) {
+            for (b, &p) in block.iter_mut().zip(pixels) {
+                *b = relative(p);
+            }
+            for (c, b) in codes.chunks_exact_mut(3).zip(&block) {
+                for (c, &v) in c.iter_mut().zip(b) {
+                    *c = code(v);
+                }
             }
         }
     });
@@ -114,54 +130,117 @@ impl Codes8 {
 /// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved: the exactly rounded codes, by table
 /// ([`Codes8`]), no power function.
 pub fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
-    let codes = Codes8::new();
-    quantize(pixels, |v| codes.code(v))
+    codes8(pixels, |p| p)
+}
+
+fn codes8(pixels: &[[f32; 3]], relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy) -> Vec<u8> {
+    let table = Codes8::new();
+    quantize(pixels, relative, |v| table.code(v))
 }
 
 /// 16-bit sRGB codes of display-relative linear pixels, channel-interleaved.
 pub fn quantize16(pixels: &[[f32; 3]]) -> Vec<u16> {
+    codes16(pixels, |p| p)
+}
+
+fn codes16(pixels: &[[f32; 3]], relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy) -> Vec<u16> {
     // Adding 0.5 and truncating rounds: the encoded value is never negative.
-    quantize(pixels, |v| (srgb_encode(v) * 65535.0 + 0.5) as u16)
+    quantize(pixels, relative, |v| (srgb_encode(v) * 65535.0 + 0.5) as u16)
+}
+
+/// Pixels of interleaved `codes` with a channel at `top`, the largest code.
+fn at_top<T: PartialEq + Copy>(codes: &[T], top: T) -> usize {
+    codes.chunks_exact(3).filter(|c| c.contains(&top)).count()
 }
 
 fn image_error(e: image::ImageError) -> ErrorKind {
     ErrorKind::Io(std::io::Error::other(e))
 }
 
-/// Encode `pixels` (linear, display-relative, row-major) as `format`.
-pub fn encode<W: Write + Seek>(
+/// Bytes of codes per band of the PNG writer (about a megabyte: many rows, few bands in memory).
+const BAND_BYTES: usize = 1 << 20;
+
+/// Write the codes of `pixels` (`width` a row) to `out` band by band, quantizing the next band (in parallel) while
+/// the current one is written, which for a PNG stream is its filter and deflate on one thread. Returns the number of
+/// pixels with a channel at the top code, as `codes` counts them.
+fn write_bands(
+    out: &mut (impl Write + Send),
+    pixels: &[[f32; 3]],
+    width: usize,
+    codes: impl Fn(&[[f32; 3]]) -> (Vec<u8>, usize) + Sync,
+) -> std::io::Result<usize> {
+    let rows = (BAND_BYTES / (3 * width.max(1))).max(1);
+    let mut bands = pixels.chunks(rows * width.max(1));
+    let Some(first) = bands.next() else { return Ok(0) };
+    let (mut current, mut top) = codes(first);
+    for band in bands {
+        let ((next, n), written) = rayon::join(|| codes(band), || out.write_all(&current));
+        written?;
+        (current, top) = (next, top + n);
+    }
+    out.write_all(&current)?;
+    Ok(top)
+}
+
+/// Encode `pixels` as `format`, each made display-relative linear by `relative` just before it is quantized (the
+/// identity for pixels that are already; the display's shoulder for display luminance, which then needs no frame
+/// of its own). Returns the number of pixels with a channel at the format's top code (255, or 65535).
+pub fn encode<W: Write + Seek + Send>(
     out: W,
     width: usize,
     height: usize,
     pixels: &[[f32; 3]],
     format: SdrFormat,
-) -> Result<(), ErrorKind> {
+    relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy,
+) -> Result<usize, ErrorKind> {
     let (w, h) = (width as u32, height as u32);
+    let eight = |band: &[[f32; 3]]| {
+        let c = codes8(band, relative);
+        let n = at_top(&c, u8::MAX);
+        (c, n)
+    };
+    let sixteen = |band: &[[f32; 3]]| {
+        let c = codes16(band, relative);
+        let n = at_top(&c, u16::MAX);
+        (c, n)
+    };
     match format {
         SdrFormat::Png8 | SdrFormat::Png16 => {
             let mut enc = png::Encoder::new(out, w, h);
             enc.set_color(png::ColorType::Rgb);
             enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
             enc.set_compression(png::Compression::Fastest);
-            let bytes = if format == SdrFormat::Png8 {
-                enc.set_depth(png::BitDepth::Eight);
-                quantize8(pixels)
+            let png_error = |e: png::EncodingError| ErrorKind::Io(std::io::Error::other(e));
+            let is8 = format == SdrFormat::Png8;
+            enc.set_depth(if is8 { png::BitDepth::Eight } else { png::BitDepth::Sixteen });
+            let mut writer = enc.write_header().map_err(png_error)?;
+            let mut stream = writer.stream_writer_with_size(BAND_BYTES).map_err(png_error)?;
+            let top = if is8 {
+                write_bands(&mut stream, pixels, width, eight)?
             } else {
-                enc.set_depth(png::BitDepth::Sixteen);
-                quantize16(pixels).into_iter().flat_map(u16::to_be_bytes).collect()
+                write_bands(&mut stream, pixels, width, |band| {
+                    let (c, n) = sixteen(band);
+                    (c.into_iter().flat_map(u16::to_be_bytes).collect(), n)
+                })?
             };
-            let mut writer = enc.write_header().map_err(|e| ErrorKind::Io(std::io::Error::other(e)))?;
-            writer.write_image_data(&bytes).map_err(|e| ErrorKind::Io(std::io::Error::other(e)))?;
-            writer.finish().map_err(|e| ErrorKind::Io(std::io::Error::other(e)))
+            stream.finish().map_err(png_error)?;
+            writer.finish().map_err(png_error)?;
+            Ok(top)
         }
-        SdrFormat::Jpeg(q) => image::codecs::jpeg::JpegEncoder::new_with_quality(out, q.clamp(1, 100))
-            .write_image(&quantize8(pixels), w, h, image::ExtendedColorType::Rgb8)
-            .map_err(image_error),
+        SdrFormat::Jpeg(q) => {
+            let (codes, top) = eight(pixels);
+            image::codecs::jpeg::JpegEncoder::new_with_quality(out, q.clamp(1, 100))
+                .write_image(&codes, w, h, image::ExtendedColorType::Rgb8)
+                .map_err(image_error)?;
+            Ok(top)
+        }
         SdrFormat::Tiff16 => {
-            let bytes: Vec<u8> = quantize16(pixels).into_iter().flat_map(u16::to_ne_bytes).collect();
+            let (codes, top) = sixteen(pixels);
+            let bytes: Vec<u8> = codes.into_iter().flat_map(u16::to_ne_bytes).collect();
             image::codecs::tiff::TiffEncoder::new(out)
                 .write_image(&bytes, w, h, image::ExtendedColorType::Rgb16)
-                .map_err(image_error)
+                .map_err(image_error)?;
+            Ok(top)
         }
     }
 }
