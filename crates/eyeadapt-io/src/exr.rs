@@ -379,9 +379,11 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
     })
 }
 
-/// Blocks decompressed at a time, per thread: enough to keep every thread busy, few enough that the blocks in memory
-/// stay a small part of the picture.
-const BLOCKS_PER_THREAD: usize = 4;
+/// Blocks decompressed at a time, per thread: enough to keep every thread busy between the serial steps (reading the
+/// chunks, copying the blocks in; 16 read a 16.8 MP PIZ file in 790 ms, 4 in 830), few enough that the blocks in
+/// memory stay well below the frame (32 PIZ blocks of 32 lines: a third of a 16.8 MP frame, while the read's peak is
+/// far below the filter's).
+const BLOCKS_PER_THREAD: usize = 16;
 
 /// Data-window RGB of part `index` through the `exr` crate's block layer. Chunks are read in file order, decompressed
 /// in parallel on the caller's rayon pool (each block converted to RGB on its thread, then copied in); tiled
