@@ -130,11 +130,10 @@ impl Codes8 {
 /// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved: the exactly rounded codes, by table
 /// ([`Codes8`]), no power function.
 pub fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
-    codes8(pixels, |p| p)
+    codes8(pixels, |p| p, &Codes8::new())
 }
 
-fn codes8(pixels: &[[f32; 3]], relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy) -> Vec<u8> {
-    let table = Codes8::new();
+fn codes8(pixels: &[[f32; 3]], relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy, table: &Codes8) -> Vec<u8> {
     quantize(pixels, relative, |v| table.code(v))
 }
 
@@ -194,8 +193,9 @@ pub fn encode<W: Write + Seek + Send>(
     relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy,
 ) -> Result<usize, ErrorKind> {
     let (w, h) = (width as u32, height as u32);
+    let table = Codes8::new(); // once, not per band
     let eight = |band: &[[f32; 3]]| {
-        let c = codes8(band, relative);
+        let c = codes8(band, relative, &table);
         let n = at_top(&c, u8::MAX);
         (c, n)
     };
