@@ -14,9 +14,8 @@
 //! let mut scene = image.frame;
 //! calibration::to_luminance(&mut scene, cal.scale); // cd/m²
 //! let op = StaticOperator::default();
-//! let mapped = op.map(&scene, &BilateralGrid::default())?; // display cd/m²
-//! let sdr = op.display.frame_to_sdr(mapped.display);
-//! eyeadapt_io::write_sdr("scene.png".as_ref(), scene.width(), scene.height(), &sdr, eyeadapt_io::SdrFormat::Png8)?;
+//! let mapped = op.map_owned(scene, &BilateralGrid::default())?; // display cd/m² (the scene's buffer; `map` copies)
+//! eyeadapt_io::write_display_sdr("scene.png".as_ref(), &mapped.display, &op.display, eyeadapt_io::SdrFormat::Png8)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
