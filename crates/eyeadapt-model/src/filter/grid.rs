@@ -472,8 +472,7 @@ fn blur_range(src: &Bands, spans: Vec<Span>, range: &RangeTaps) -> Bands {
             if lo >= hi {
                 continue;
             }
-            let from = lo + i - range.below - have.start;
-            let source = &src.cells[src.start[c] + from..][..hi - lo];
+            let source = src.cells(c, Span { lo: lo + i - range.below, hi: hi + i - range.below });
             for (o, s) in out[lo - span.start..hi - span.start].iter_mut().zip(source) {
                 o[0] += t * s[0];
                 o[1] += t * s[1];
