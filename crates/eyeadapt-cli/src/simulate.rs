@@ -70,9 +70,7 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
             return Err(crate::interrupt::Interrupted(format!("{} frames written", written.len())).into());
         }
         let frame = a.process(&scene.frame, t)?.display;
-        let (w, h) = (frame.width(), frame.height());
-        let sdr = op.display.frame_to_sdr(frame);
-        eyeadapt_io::write_sdr(&path, w, h, &sdr, eyeadapt_io::SdrFormat::Png8)?;
+        eyeadapt_io::write_display_sdr(&path, &frame, &op.display, eyeadapt_io::SdrFormat::Png8)?;
         written.push(path);
     }
     if let Some(sheet) = &args.contact_sheet {

@@ -20,16 +20,6 @@ pub fn srgb_encode(v: f32) -> f32 {
     }
 }
 
-/// The inverse of [`srgb_encode`]: the linear value of an encoded one in [0, 1].
-#[inline]
-pub fn srgb_decode(e: f32) -> f32 {
-    if e <= 0.040_45 {
-        e / 12.92
-    } else {
-        ((e + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 /// An SDR file type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SdrFormat {
@@ -248,6 +238,15 @@ pub fn encode<W: Write + Seek + Send>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The inverse of [`srgb_encode`]: the linear value of an encoded one in [0, 1].
+    fn srgb_decode(e: f32) -> f32 {
+        if e <= 0.040_45 {
+            e / 12.92
+        } else {
+            ((e + 0.055) / 1.055).powf(2.4)
+        }
+    }
 
     #[test]
     fn srgb_by_hand() {
