@@ -111,13 +111,16 @@ impl AdaptationFilter for BilateralGrid {
         let zs: Vec<f32> = schedule::map(values, move |&v| (ln(v) - z_min) / cell_z);
         let placement = Placement::new(w, h, &layout);
         let (occupied, per_row) = occupancy(&zs, &placement, w, &layout);
-        let splatted = splat(values, &zs, &placement, &layout, occupied, &per_row);
         // Spatial Gaussian in cells, narrowed by the splat and slice tents (variance 1/6 cell² each).
         let sigma_cells = kernel.sigma_s / layout.cell_px;
         let sigma_blur = (sigma_cells * sigma_cells - 1.0 / 3.0).max(0.25).sqrt();
-        let grid = blur(splatted, &layout, kernel, &gaussian_taps(sigma_blur));
+        let plan = BlurPlan::new(&occupied, &layout, kernel, gaussian_taps(sigma_blur));
+        // The splat's buffer is later reused by the y pass: room for the larger of the two.
+        let storage = Vec::with_capacity(total_cells(&occupied).max(total_cells(&plan.y_spans)));
+        let splatted = splat(values, &zs, &placement, &layout, Bands::new(occupied, storage), &per_row);
+        let grid = blur(splatted, &layout, plan);
 
-        let out = slice(&grid, values, &zs, &placement, &layout, &per_row);
+        let out = slice(&grid, values, zs, &placement, &layout, &per_row);
         Plane::new(w, h, out).expect("same size as the input")
     }
 }
@@ -274,9 +277,8 @@ fn splat_row(cells: &mut [Cell], columns: &[(usize, f32)], zs: &[f32], values: &
 /// pixel row is splatted along x and `ln I` into a row buffer, which is then added to the grid rows below and above
 /// it. Pixel rows are grouped by the grid row below them; groups of one parity write disjoint pairs of grid rows,
 /// so they run in parallel, and every cell receives its sums in the same order whatever the number of threads.
-fn splat(values: &[f32], zs: &[f32], p: &Placement, l: &Layout, occupied: Vec<Span>, per_row: &[Vec<Span>]) -> Bands {
+fn splat(values: &[f32], zs: &[f32], p: &Placement, l: &Layout, mut grid: Bands, per_row: &[Vec<Span>]) -> Bands {
     let (rows, groups, columns, w) = (&p.rows, &p.groups, &p.columns, p.columns.len());
-    let mut grid = Bands::new(occupied);
     let row_start: Vec<usize> =
         (0..=l.gh).map(|gy| grid.start.get(gy * l.gw).copied().unwrap_or(grid.cells.len())).collect();
     let (spans, start) = (&grid.spans, &grid.start);
@@ -325,9 +327,15 @@ struct Bands {
     cells: Vec<Cell>,
 }
 
+/// Cells in a list of spans.
+fn total_cells(spans: &[Span]) -> usize {
+    spans.iter().map(|s| s.cells().len()).sum()
+}
+
 impl Bands {
-    /// Room for the cells of `spans`, zeroed.
-    fn new(spans: Vec<Span>) -> Self {
+    /// Room for the cells of `spans`, zeroed, in `storage` (whatever it held): a buffer already written to is
+    /// reused without the page faults of fresh memory (about 0.4 ms a MB here, as many as the passes' cells).
+    fn new(spans: Vec<Span>, mut storage: Vec<Cell>) -> Self {
         let mut start = Vec::with_capacity(spans.len());
         let mut total = 0;
         for s in &spans {
@@ -336,9 +344,9 @@ impl Bands {
         }
         // Zeros written, not calloc'd: the passes add into the cells, and a read of a calloc'd page maps the shared
         // zero page, whose copy on the first write costs a fault and a TLB shootdown across threads.
-        let mut cells = Vec::with_capacity(total);
-        cells.resize(total, [0.0; 2]);
-        Self { spans, start, cells }
+        storage.clear();
+        storage.resize(total, [0.0; 2]);
+        Self { spans, start, cells: storage }
     }
 
     /// The cells of column `c` within `span` (a part of its own span).
@@ -410,11 +418,10 @@ fn hull_along(spans: &[Span], l: &Layout, r: usize, axis: Axis) -> Vec<Span> {
         .collect()
 }
 
-/// One pass of the separable spatial Gaussian along `axis`: `taps * src` on the cells of `spans`, reading `src`
+/// One pass of the separable spatial Gaussian along `axis`: `taps * src` on the (zeroed) cells of `dst`, reading `src`
 /// only inside its own spans (zero elsewhere: nothing is there).
-fn blur_axis(src: &Bands, spans: Vec<Span>, l: &Layout, taps: &[f32], axis: Axis) -> Bands {
+fn blur_axis(src: &Bands, mut dst: Bands, l: &Layout, taps: &[f32], axis: Axis) -> Bands {
     let r = taps.len() / 2;
-    let mut dst = Bands::new(spans);
     let dst_spans = dst.spans.clone();
     columns_mut(&mut dst).into_par_iter().enumerate().for_each(|(c, out)| {
         let (gx, gy, span) = (c % l.gw, c / l.gw, dst_spans[c]);
@@ -456,11 +463,10 @@ struct RangeTaps {
     above: usize,
 }
 
-/// Convolve every `ln I` line with the range kernel of Eq. (10), output on `spans`: the cell at `z_s` gathers the
+/// Convolve every `ln I` line with the range kernel of Eq. (10), output on the (zeroed) cells of `dst`: the cell at `z_s` gathers the
 /// cells at `z_p` with weight `g(z_p - z_s)`, reading `src` inside its spans only. Done tap by tap (each tap adds a
 /// shifted run of cells: contiguous, so it vectorizes), not cell by cell.
-fn blur_range(src: &Bands, spans: Vec<Span>, range: &RangeTaps) -> Bands {
-    let mut dst = Bands::new(spans);
+fn blur_range(src: &Bands, mut dst: Bands, range: &RangeTaps) -> Bands {
     let dst_spans = dst.spans.clone();
     columns_mut(&mut dst).into_par_iter().enumerate().for_each(|(c, out)| {
         let (have, span) = (src.spans[c], dst_spans[c]);
@@ -487,34 +493,49 @@ fn gaussian_taps(sigma: f32) -> Vec<f32> {
     (-r..=r).map(|k| (-(k * k) as f32 / (2.0 * sigma * sigma)).exp()).collect()
 }
 
-/// The blurred grid, computed only where the slice will read it. The slice reads exactly the cells the splat wrote
-/// (the occupancy `O`), so the range blur (last) is needed on `O`, reading `B = O` widened by the range reach; the
-/// y blur is needed on `B`, the x blur on the cells within `r` columns (along y) of `B`, and each pass can skip what
-/// its input holds no weight for. Spatial blur runs before the range blur (they commute: both are linear and
-/// separable, zero outside the grid).
-fn blur(splatted: Bands, l: &Layout, kernel: &BilateralKernel, space: &[f32]) -> Bands {
-    let range = range_taps(l, kernel);
-    let r = space.len() / 2;
-    let occupied = &splatted.spans;
-    let needed_by_range: Vec<Span> = occupied.iter().map(|s| s.widen(range.below, range.above, l.gz)).collect();
-    let x_input = hull_along(occupied, l, r, Axis::X);
-    let x_needed = hull_along(&needed_by_range, l, r, Axis::Y);
-    let x_spans: Vec<Span> = x_input.iter().zip(&x_needed).map(|(a, b)| a.meet(*b)).collect();
-    let y_input = hull_along(&x_spans, l, r, Axis::Y);
-    let y_spans: Vec<Span> = y_input.iter().zip(&needed_by_range).map(|(a, b)| a.meet(*b)).collect();
-
-    let along_x = blur_axis(&splatted, x_spans, l, space, Axis::X);
-    let occupied = splatted.spans;
-    let along_y = blur_axis(&along_x, y_spans, l, space, Axis::Y);
-    drop(along_x);
-    blur_range(&along_y, occupied, &range)
+/// Where each pass of the blur computes the grid: only where the slice will read it. The slice reads exactly the
+/// cells the splat wrote (the occupancy `O`), so the range blur (last) is needed on `O`, reading `B = O` widened by
+/// the range reach; the y blur is needed on `B`, the x blur on the cells within `r` columns (along y) of `B`, and
+/// each pass can skip what its input holds no weight for. Spatial blur runs before the range blur (they commute:
+/// both are linear and separable, zero outside the grid).
+struct BlurPlan {
+    range: RangeTaps,
+    space: Vec<f32>,
+    x_spans: Vec<Span>,
+    y_spans: Vec<Span>,
 }
 
-/// Read one pixel row bilinearly in x and `ln I` from its row buffer (`cells`, `gz_len` cells a column). A function
-/// of slices and scalars, not a closure over references, so the compiler keeps `gz_len` in a register.
-fn slice_row(out: &mut [f32], cells: &[Cell], columns: &[(usize, f32)], zs: &[f32], values: &[f32], gz_len: usize) {
-    for (((o, &(gx, tx)), &z), &v) in out.iter_mut().zip(columns).zip(zs).zip(values) {
-        let (gz, tz) = cell(z, gz_len);
+impl BlurPlan {
+    fn new(occupied: &[Span], l: &Layout, kernel: &BilateralKernel, space: Vec<f32>) -> Self {
+        let range = range_taps(l, kernel);
+        let r = space.len() / 2;
+        let needed_by_range: Vec<Span> = occupied.iter().map(|s| s.widen(range.below, range.above, l.gz)).collect();
+        let x_input = hull_along(occupied, l, r, Axis::X);
+        let x_needed = hull_along(&needed_by_range, l, r, Axis::Y);
+        let x_spans: Vec<Span> = x_input.iter().zip(&x_needed).map(|(a, b)| a.meet(*b)).collect();
+        let y_input = hull_along(&x_spans, l, r, Axis::Y);
+        let y_spans = y_input.iter().zip(&needed_by_range).map(|(a, b)| a.meet(*b)).collect();
+        Self { range, space, x_spans, y_spans }
+    }
+}
+
+/// The blurred grid: the x, y and range passes of `plan`, the buffers passed on (the splat's to the y pass, the x
+/// pass's to the range pass, which needs the fewest cells).
+fn blur(splatted: Bands, l: &Layout, plan: BlurPlan) -> Bands {
+    let BlurPlan { range, space, x_spans, y_spans } = plan;
+    let x_cells = Vec::with_capacity(total_cells(&x_spans).max(total_cells(&splatted.spans)));
+    let along_x = blur_axis(&splatted, Bands::new(x_spans, x_cells), l, &space, Axis::X);
+    let Bands { spans: occupied, cells: spare, .. } = splatted;
+    let along_y = blur_axis(&along_x, Bands::new(y_spans, spare), l, &space, Axis::Y);
+    blur_range(&along_y, Bands::new(occupied, along_x.cells), &range)
+}
+
+/// Read one pixel row bilinearly in x and `ln I` from its row buffer (`cells`, `gz_len` cells a column), each
+/// pixel's result written over its `ln I` coordinate in `row` (read first). A function of slices and scalars, not a
+/// closure over references, so the compiler keeps `gz_len` in a register.
+fn slice_row(row: &mut [f32], cells: &[Cell], columns: &[(usize, f32)], values: &[f32], gz_len: usize) {
+    for ((o, &(gx, tx)), &v) in row.iter_mut().zip(columns).zip(values) {
+        let (gz, tz) = cell(*o, gz_len);
         let base = gx * gz_len + gz;
         let c = &cells[base..base + gz_len + 2];
         let (c00, c01, c10, c11) = (c[0], c[1], c[gz_len], c[gz_len + 1]);
@@ -528,15 +549,14 @@ fn slice_row(out: &mut [f32], cells: &[Cell], columns: &[(usize, f32)], zs: &[f3
 /// Trilinear read of `sum(w I) / sum(w)` at every pixel's `(x, y, ln I)`, done separably: for each pixel row the
 /// two grid rows around it are interpolated in y into a row buffer (over the spans of the columns its pixels can
 /// reach), which the pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its
-/// own value.
-fn slice(grid: &Bands, values: &[f32], zs: &[f32], p: &Placement, l: &Layout, per_row: &[Vec<Span>]) -> Vec<f32> {
+/// own value. The result is written over the coordinates `zs` (no fresh buffer to fault in).
+fn slice(grid: &Bands, values: &[f32], mut zs: Vec<f32>, p: &Placement, l: &Layout, per_row: &[Vec<Span>]) -> Vec<f32> {
     let (rows, columns, w) = (&p.rows, &p.columns, p.columns.len());
-    let mut out = vec![0.0f32; values.len()];
     schedule::for_each_band(
-        &mut out,
+        &mut zs,
         w,
         || RowBuffer::new(l),
-        |buf, y, out_row| {
+        |buf, y, row| {
             let (gy, ty) = rows[y];
             // The cells this row's pixels read, which its splat wrote into both grid rows around it.
             for (gx, &used) in per_row[y].iter().enumerate() {
@@ -549,12 +569,11 @@ fn slice(grid: &Bands, values: &[f32], zs: &[f32], p: &Placement, l: &Layout, pe
                     *d = [(1.0 - ty) * a[0] + ty * b[0], (1.0 - ty) * a[1] + ty * b[1]];
                 }
             }
-            let row = y * w..(y + 1) * w;
-            slice_row(out_row, &buf.cells, columns, &zs[row.clone()], &values[row], l.gz);
+            slice_row(row, &buf.cells, columns, &values[y * w..(y + 1) * w], l.gz);
             buf.clear(l.gz);
         },
     );
-    out
+    zs
 }
 #[cfg(test)]
 mod tests {
