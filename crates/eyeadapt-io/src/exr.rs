@@ -425,16 +425,14 @@ fn read_with_exr(
         if compressed.is_empty() {
             break;
         }
-        let blocks: Vec<std::result::Result<BlockPixels, ErrorKind>> = compressed
+        let blocks: Vec<BlockPixels> = compressed
             .into_par_iter()
             .map(|c| {
                 let block = UncompressedBlock::decompress_chunk(c, &file_meta, false).map_err(exr_error)?;
                 block_pixels(&block, header, &wanted, (w, h))
             })
-            .collect();
-        for block in blocks {
-            block?.copy_into(&mut pixels, w);
-        }
+            .collect::<std::result::Result<_, _>>()?;
+        copy_blocks(&mut pixels, w, blocks);
     }
     if wanted.len() == 1 {
         pixels.iter_mut().for_each(|p| *p = [p[0]; 3]);
@@ -451,11 +449,39 @@ struct BlockPixels {
 }
 
 impl BlockPixels {
-    fn copy_into(&self, pixels: &mut [[f32; 3]], w: usize) {
+    /// The row below the block's last.
+    fn end(&self) -> usize {
+        self.y + self.rgb.len() / self.width
+    }
+
+    /// Copy into `rows`, the rows of the data window (`w` pixels wide) from row `first` on.
+    fn copy_into(&self, rows: &mut [[f32; 3]], first: usize, w: usize) {
         for (r, row) in self.rgb.chunks_exact(self.width).enumerate() {
-            pixels[(self.y + r) * w + self.x..][..self.width].copy_from_slice(row);
+            rows[(self.y - first + r) * w + self.x..][..self.width].copy_from_slice(row);
         }
     }
+}
+
+/// Copy decoded blocks (inside the data window, `w` pixels wide: [`block_pixels`] checks) into it on all threads:
+/// sorted by their first row, blocks are grouped while their rows overlap (the tiles of one tile row), and the
+/// groups, disjoint runs of rows, are copied in parallel (the first write to the frame's pages also faults them in).
+fn copy_blocks(pixels: &mut [[f32; 3]], w: usize, mut blocks: Vec<BlockPixels>) {
+    use rayon::prelude::*;
+    blocks.sort_by_key(|b| b.y); // stable: blocks of the same rows stay in file order, the later one written last
+    let mut jobs = Vec::new();
+    let (mut rest, mut at, mut start) = (pixels, 0, 0);
+    while start < blocks.len() {
+        let (y, mut end, mut next) = (blocks[start].y, blocks[start].end(), start + 1);
+        while next < blocks.len() && blocks[next].y < end {
+            end = end.max(blocks[next].end());
+            next += 1;
+        }
+        let (_, tail) = std::mem::take(&mut rest).split_at_mut((y - at) * w);
+        let (rows, tail) = tail.split_at_mut((end - y) * w);
+        jobs.push((y, rows, &blocks[start..next]));
+        (rest, at, start) = (tail, end, next);
+    }
+    jobs.into_par_iter().for_each(|(y, rows, group)| group.iter().for_each(|b| b.copy_into(rows, y, w)));
 }
 
 /// The lines of the `wanted` channels (R, G, B or one grey) of a decompressed block as RGB (black where a channel is

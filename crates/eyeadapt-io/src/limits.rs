@@ -32,10 +32,13 @@ impl Limits {
     }
 }
 
-/// `n` black pixels, or an error if the memory cannot be had (allocation failure is an error, not an abort).
+/// `n` black pixels, or an error if the memory cannot be had (allocation failure is an error, not an abort). The
+/// zeros are written by all threads: the first write to fresh memory faults its pages in (about 0.4 ms a MB here,
+/// 80 ms for a 16.8 MP frame on one thread).
 pub(crate) fn black_pixels(n: usize) -> Result<Vec<[f32; 3]>, ErrorKind> {
+    use rayon::prelude::*;
     let mut v = Vec::new();
     v.try_reserve_exact(n).map_err(|_| ErrorKind::TooLarge(format!("cannot allocate {n} pixels")))?;
-    v.resize(n, [0.0; 3]);
+    v.par_extend(rayon::iter::repeat_n([0.0; 3], n));
     Ok(v)
 }
