@@ -343,9 +343,10 @@ impl Bands {
             total += s.cells().len();
         }
         // Zeros written, not calloc'd: the passes add into the cells, and a read of a calloc'd page maps the shared
-        // zero page, whose copy on the first write costs a fault and a TLB shootdown across threads.
+        // zero page, whose copy on the first write costs a fault and a TLB shootdown across threads. Written by all
+        // threads (on one, 3-5 MB of cells took 5 ms at 1 MP while the others waited).
         storage.clear();
-        storage.resize(total, [0.0; 2]);
+        storage.par_extend(rayon::iter::repeat_n([0.0; 2], total));
         Self { spans, start, cells: storage }
     }
 
@@ -418,8 +419,8 @@ fn hull_along(spans: &[Span], l: &Layout, r: usize, axis: Axis) -> Vec<Span> {
         .collect()
 }
 
-/// One pass of the separable spatial Gaussian along `axis`: `taps * src` on the (zeroed) cells of `dst`, reading `src`
-/// only inside its own spans (zero elsewhere: nothing is there).
+/// One pass of the separable spatial Gaussian along `axis`: `taps * src` on the (zeroed) cells of `dst`, reading
+/// `src` only inside its own spans (zero elsewhere: nothing is there).
 fn blur_axis(src: &Bands, mut dst: Bands, l: &Layout, taps: &[f32], axis: Axis) -> Bands {
     let r = taps.len() / 2;
     let dst_spans = dst.spans.clone();
@@ -463,9 +464,9 @@ struct RangeTaps {
     above: usize,
 }
 
-/// Convolve every `ln I` line with the range kernel of Eq. (10), output on the (zeroed) cells of `dst`: the cell at `z_s` gathers the
-/// cells at `z_p` with weight `g(z_p - z_s)`, reading `src` inside its spans only. Done tap by tap (each tap adds a
-/// shifted run of cells: contiguous, so it vectorizes), not cell by cell.
+/// Convolve every `ln I` line with the range kernel of Eq. (10), output on the (zeroed) cells of `dst`: the cell at
+/// `z_s` gathers the cells at `z_p` with weight `g(z_p - z_s)`, reading `src` inside its spans only. Done tap by tap
+/// (each tap adds a shifted run of cells: contiguous, so it vectorizes), not cell by cell.
 fn blur_range(src: &Bands, mut dst: Bands, range: &RangeTaps) -> Bands {
     let dst_spans = dst.spans.clone();
     columns_mut(&mut dst).into_par_iter().enumerate().for_each(|(c, out)| {
@@ -523,8 +524,7 @@ impl BlurPlan {
 /// pass's to the range pass, which needs the fewest cells).
 fn blur(splatted: Bands, l: &Layout, plan: BlurPlan) -> Bands {
     let BlurPlan { range, space, x_spans, y_spans } = plan;
-    let x_cells = Vec::with_capacity(total_cells(&x_spans).max(total_cells(&splatted.spans)));
-    let along_x = blur_axis(&splatted, Bands::new(x_spans, x_cells), l, &space, Axis::X);
+    let along_x = blur_axis(&splatted, Bands::new(x_spans, Vec::new()), l, &space, Axis::X);
     let Bands { spans: occupied, cells: spare, .. } = splatted;
     let along_y = blur_axis(&along_x, Bands::new(y_spans, spare), l, &space, Axis::Y);
     blur_range(&along_y, Bands::new(occupied, along_x.cells), &range)
