@@ -464,7 +464,8 @@ impl BlockPixels {
 
 /// Copy decoded blocks (inside the data window, `w` pixels wide: [`block_pixels`] checks) into it on all threads:
 /// sorted by their first row, blocks are grouped while their rows overlap (the tiles of one tile row), and the
-/// groups, disjoint runs of rows, are copied in parallel (the first write to the frame's pages also faults them in).
+/// groups, disjoint runs of rows, are copied in parallel (copied on one thread, the other threads sat idle between
+/// batches). The frame's pages are already in: [`crate::limits::black_pixels`] wrote them.
 fn copy_blocks(pixels: &mut [[f32; 3]], w: usize, mut blocks: Vec<BlockPixels>) {
     use rayon::prelude::*;
     blocks.sort_by_key(|b| b.y); // stable: blocks of the same rows stay in file order, the later one written last
