@@ -12,6 +12,7 @@
 //! changes through its validation, block and image layers. Everything else goes through the crate's reader.
 
 mod b44;
+mod piz;
 mod scanline;
 mod yca;
 
@@ -397,7 +398,6 @@ fn read_with_exr(
     pick: &Pick,
 ) -> std::result::Result<Vec<[f32; 3]>, ErrorKind> {
     use exr::block::chunk::Chunk;
-    use exr::block::UncompressedBlock;
     use rayon::prelude::*;
 
     if meta.headers.iter().any(|h| h.deep) {
@@ -428,7 +428,7 @@ fn read_with_exr(
         let blocks: Vec<BlockPixels> = compressed
             .into_par_iter()
             .map(|c| {
-                let block = UncompressedBlock::decompress_chunk(c, &file_meta, false).map_err(exr_error)?;
+                let block = decompress_chunk(c, &file_meta)?;
                 block_pixels(&block, header, &wanted, (w, h))
             })
             .collect::<std::result::Result<_, _>>()?;
@@ -438,6 +438,42 @@ fn read_with_exr(
         pixels.iter_mut().for_each(|p| *p = [p[0]; 3]);
     }
     Ok(pixels)
+}
+
+/// A chunk decompressed: PIZ by our decoder ([`piz`], several times faster than the crate's), everything else
+/// (and PIZ stored raw, or on a big-endian machine) by the `exr` crate.
+fn decompress_chunk(
+    chunk: exr::block::chunk::Chunk,
+    meta: &MetaData,
+) -> std::result::Result<exr::block::UncompressedBlock, ErrorKind> {
+    use exr::block::chunk::CompressedBlock;
+    use exr::block::{BlockIndex, UncompressedBlock};
+    let header = meta.headers.get(chunk.layer_index).ok_or_else(|| invalid("OpenEXR: chunk of no part"))?;
+    let data = match &chunk.compressed_block {
+        CompressedBlock::ScanLine(b) => &b.compressed_pixels_le,
+        CompressedBlock::Tile(t) => &t.compressed_pixels_le,
+        _ => return UncompressedBlock::decompress_chunk(chunk, meta, false).map_err(exr_error),
+    };
+    let indices = header.get_block_data_indices(&chunk.compressed_block).map_err(exr_error)?;
+    let bounds = header.get_absolute_block_pixel_coordinates(indices).map_err(exr_error)?;
+    bounds.validate(Some(header.layer_size)).map_err(exr_error)?;
+    let (width, lines) = (bounds.size.width(), bounds.size.height());
+    let ours = header.compression == Compression::PIZ
+        && cfg!(target_endian = "little")
+        && header.channels.list.iter().all(|c| c.sampling == Vec2(1, 1))
+        && data.len() != width * lines * header.channels.bytes_per_pixel;
+    if !ours {
+        return UncompressedBlock::decompress_chunk(chunk, meta, false).map_err(exr_error);
+    }
+    let words: Vec<usize> = header.channels.list.iter().map(|c| c.sample_type.bytes_per_sample() / 2).collect();
+    let data = piz::decompress(data, width, lines, &words)?;
+    let index = BlockIndex {
+        layer: chunk.layer_index,
+        pixel_position: bounds.position.to_usize("block position").map_err(exr_error)?,
+        level: indices.level_index,
+        pixel_size: bounds.size,
+    };
+    Ok(UncompressedBlock { index, data })
 }
 
 /// The pixels of one decompressed block: where its rectangle lies in the data window, and its RGB row by row.

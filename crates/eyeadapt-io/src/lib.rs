@@ -332,7 +332,7 @@ impl OutputFormat {
 /// Write an SDR image (`pixels`: linear display-relative RGB in [0, 1]) atomically; returns the number of pixels with
 /// a channel at the top code.
 pub fn write_sdr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]], format: SdrFormat) -> Result<usize> {
-    atomic::write_atomically(path, |w| sdr::encode(w, width, height, pixels, format, |p| p))
+    atomic::write_atomically(path, |w| sdr::encode(w, width, height, pixels, format, |_| {}))
 }
 
 /// [`write_sdr`] of a frame of display luminance (cd/m²): each pixel goes through [`Display::to_sdr`] as it is
@@ -342,7 +342,7 @@ pub fn write_display_sdr(path: &Path, frame: &Frame, display: &Display, format: 
     let (w, h, display) = (frame.width(), frame.height(), *display);
     atomic::write_atomically(path, |out| {
         let mut encoded = std::io::Cursor::new(Vec::new());
-        let n = sdr::encode(&mut encoded, w, h, frame.pixels(), format, move |p| display.to_sdr(p))?;
+        let n = sdr::encode(&mut encoded, w, h, frame.pixels(), format, move |run| display.run_to_sdr(run))?;
         std::io::Write::write_all(out, encoded.get_ref())?;
         Ok(n)
     })

@@ -39,11 +39,11 @@ const CHUNK: usize = 16_384;
 /// Pixels made display-relative at a time within a chunk (3 KiB on the stack).
 const BLOCK: usize = 256;
 
-/// sRGB codes of every channel, channel-interleaved, computed in parallel: `relative` makes each pixel
-/// display-relative linear (the identity for pixels that are already), `code` quantizes a channel.
+/// sRGB codes of every channel, channel-interleaved, computed in parallel: `relative` makes a run of pixels
+/// display-relative linear in place (nothing for pixels that are already), `code` quantizes a channel.
 fn quantize<T: Copy + Default + Send>(
     pixels: &[[f32; 3]],
-    relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy,
+    relative: impl Fn(&mut [[f32; 3]]) + Sync + Copy,
     code: impl Fn(f32) -> T + Sync,
 ) -> Vec<T> {
     let mut out = vec![T::default(); pixels.len() * 3];
@@ -52,10 +52,10 @@ fn quantize<T: Copy + Default + Send>(
         // lookups, which do not): fused per pixel, the two ran 2x slower than apart.
         let mut block = [[0.0f32; 3]; BLOCK];
         for (codes, pixels) in codes.chunks_mut(3 * BLOCK).zip(pixels[k * CHUNK..].chunks(BLOCK)) {
-            for (b, &p) in block.iter_mut().zip(pixels) {
-                *b = relative(p);
-            }
-            for (c, b) in codes.chunks_exact_mut(3).zip(&block) {
+            let block = &mut block[..pixels.len()];
+            block.copy_from_slice(pixels);
+            relative(block);
+            for (c, b) in codes.chunks_exact_mut(3).zip(&*block) {
                 for (c, &v) in c.iter_mut().zip(b) {
                     *c = code(v);
                 }
@@ -120,19 +120,19 @@ impl Codes8 {
 /// 8-bit sRGB codes of display-relative linear pixels, channel-interleaved: the exactly rounded codes, by table
 /// ([`Codes8`]), no power function.
 pub fn quantize8(pixels: &[[f32; 3]]) -> Vec<u8> {
-    codes8(pixels, |p| p, &Codes8::new())
+    codes8(pixels, |_| {}, &Codes8::new())
 }
 
-fn codes8(pixels: &[[f32; 3]], relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy, table: &Codes8) -> Vec<u8> {
+fn codes8(pixels: &[[f32; 3]], relative: impl Fn(&mut [[f32; 3]]) + Sync + Copy, table: &Codes8) -> Vec<u8> {
     quantize(pixels, relative, |v| table.code(v))
 }
 
 /// 16-bit sRGB codes of display-relative linear pixels, channel-interleaved.
 pub fn quantize16(pixels: &[[f32; 3]]) -> Vec<u16> {
-    codes16(pixels, |p| p)
+    codes16(pixels, |_| {})
 }
 
-fn codes16(pixels: &[[f32; 3]], relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy) -> Vec<u16> {
+fn codes16(pixels: &[[f32; 3]], relative: impl Fn(&mut [[f32; 3]]) + Sync + Copy) -> Vec<u16> {
     // Adding 0.5 and truncating rounds: the encoded value is never negative.
     quantize(pixels, relative, |v| (srgb_encode(v) * 65535.0 + 0.5) as u16)
 }
@@ -171,16 +171,16 @@ fn write_bands(
     Ok(top)
 }
 
-/// Encode `pixels` as `format`, each made display-relative linear by `relative` just before it is quantized (the
-/// identity for pixels that are already; the display's shoulder for display luminance, which then needs no frame
-/// of its own). Returns the number of pixels with a channel at the format's top code (255, or 65535).
+/// Encode `pixels` as `format`, each run made display-relative linear in place by `relative` just before it is
+/// quantized (nothing for pixels that are already; the display's shoulder for display luminance, which then needs no
+/// frame of its own). Returns the number of pixels with a channel at the format's top code (255, or 65535).
 pub fn encode<W: Write + Seek + Send>(
     out: W,
     width: usize,
     height: usize,
     pixels: &[[f32; 3]],
     format: SdrFormat,
-    relative: impl Fn([f32; 3]) -> [f32; 3] + Sync + Copy,
+    relative: impl Fn(&mut [[f32; 3]]) + Sync + Copy,
 ) -> Result<usize, ErrorKind> {
     let (w, h) = (width as u32, height as u32);
     let table = Codes8::new(); // once, not per band

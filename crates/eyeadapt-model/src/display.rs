@@ -73,10 +73,16 @@ impl Display {
     pub fn frame_to_sdr(&self, frame: Frame) -> Vec<[f32; 3]> {
         let (mut pixels, display) = (frame.into_pixels(), *self);
         // `move`: the closure's own copy of the display, kept in registers (see `StaticOperator::respond_in_place`).
-        crate::schedule::for_each_row(&mut pixels, 4096, move |_, run| {
-            run.iter_mut().for_each(|p| *p = display.to_sdr(*p));
-        });
+        crate::schedule::for_each_row(&mut pixels, 4096, move |_, run| display.run_to_sdr(run));
         pixels
+    }
+
+    /// [`Display::to_sdr`] for every pixel of `run`, in place. Not generic and not inlined: the loop is compiled
+    /// (and vectorized) here, whatever the crate that calls it (inlined into the PNG writer's closures, it once
+    /// compiled to a scalar call per pixel after an unrelated change in that crate, and the write took 1.6x as long).
+    pub fn run_to_sdr(&self, run: &mut [[f32; 3]]) {
+        let display = *self;
+        run.iter_mut().for_each(|p| *p = display.to_sdr(*p));
     }
 
     /// Display luminance (cd/m²) to a display-relative linear value in [0, 1] for an SDR encoder: divide by the
