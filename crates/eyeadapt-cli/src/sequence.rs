@@ -96,7 +96,7 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
             }
             let frame = frame?;
             let t = i as f64 / args.fps;
-            let mapped = adapter.process(&frame, t).with_context(|| format!("{}", files[i].display()))?;
+            let mapped = adapter.process_owned(frame, t).with_context(|| format!("{}", files[i].display()))?;
             if out_tx.send(Some((i + 1, mapped.display))).is_err() {
                 break;
             }

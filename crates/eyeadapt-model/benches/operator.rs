@@ -84,10 +84,15 @@ fn bench(c: &mut Criterion) {
         let mut t = 1.0;
         g.throughput(Throughput::Elements((w * h) as u64));
         g.bench_function(BenchmarkId::new(format!("{course:?}"), "1920x1080"), |b| {
-            b.iter(|| {
-                t += 1.0 / 30.0;
-                adapter.process(&dark, t).unwrap()
-            })
+            // The frame's copy is made outside the timed part: the adapter turns it into the display frame.
+            b.iter_batched(
+                || dark.clone(),
+                |frame| {
+                    t += 1.0 / 30.0;
+                    adapter.process_owned(frame, t).unwrap()
+                },
+                BatchSize::LargeInput,
+            )
         });
     }
     g.finish();

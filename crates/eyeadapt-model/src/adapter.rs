@@ -198,10 +198,15 @@ impl<'f> Adapter<'f> {
 
     /// The display frame for `scene` (linear Rec. 709, cd/m²) seen at time `t` (s), updating the state.
     pub fn process(&mut self, scene: &Frame, t: f64) -> Result<Mapped, ModelError> {
+        self.process_owned(scene.clone(), t)
+    }
+
+    /// [`Adapter::process`] that turns the scene's own buffer into the display frame: one frame less in memory and,
+    /// for every frame of a sequence, one frame less of fresh pages to fault in.
+    pub fn process_owned(&mut self, scene: Frame, t: f64) -> Result<Mapped, ModelError> {
         let (w, h) = (scene.width(), scene.height());
-        let maps = self.adaptation(scene);
-        let targets = self.targets(&maps);
-        let state = match (self.state.take(), self.pending.take()) {
+        let maps = self.adaptation(&scene);
+        let mut state = match (self.state.take(), self.pending.take()) {
             (Some(s), _) if (s.width, s.height) != (w, h) => {
                 return Err(ModelError::InvalidFrame(format!(
                     "frame size changed from {}x{} to {w}x{h}",
@@ -217,26 +222,41 @@ impl<'f> Adapter<'f> {
             (None, None) => State {
                 width: w,
                 height: h,
-                courses: targets.iter().map(|s| [Course::settled(s[0], t), Course::settled(s[1], t)]).collect(),
+                courses: self
+                    .targets(&maps)
+                    .iter()
+                    .map(|s| [Course::settled(s[0], t), Course::settled(s[1], t)])
+                    .collect(),
             },
         };
-        let mut state = state;
         let (op, course) = (self.operator, self.course);
         let sigma_disp = op.display.sigma();
-        let mut out = vec![[0.0f32; 3]; w * h];
-        let (pixels, targets) = (scene.pixels(), &targets[..]);
-        // `move`: constants copied into the closure, kept in registers (see `StaticOperator::respond_in_place`).
-        schedule::for_each_row_pair(&mut out, &mut state.courses, w, move |y, out_row, course_row| {
-            let at = y * w..(y + 1) * w;
-            let inputs = pixels[at.clone()].iter().zip(&targets[at]);
-            for ((o, c), (&rgb, target)) in out_row.iter_mut().zip(course_row.iter_mut()).zip(inputs) {
-                let sigma_cone = c[0].update(target[0], t, System::Cone, &op.cone, course);
-                let sigma_rod = c[1].update(target[1], t, System::Rod, &op.rod, course);
-                *o = display_pixel(rgb, colour::scotopic(rgb), sigma_cone, sigma_rod, target[2], sigma_disp);
-            }
-        });
+        let (cone, rod) = (maps.cone.values(), maps.rod.values());
+        let mut display = scene;
+        // Each pixel's targets (Eq. 4, 11) are computed a row at a time (a plain loop, which vectorizes), not stored
+        // for the frame: a frame-sized buffer less to write, read and, in every frame, fault in. `move`: constants
+        // copied into the closure, kept in registers (see `StaticOperator::respond_in_place`).
+        let row_of_targets = move || vec![[0.0f32; 3]; w];
+        let courses = &mut state.courses;
+        schedule::for_each_row_pair_with(
+            display.pixels_mut(),
+            courses,
+            w,
+            row_of_targets,
+            move |targets, y, pixels, courses| {
+                let at = y * w..(y + 1) * w;
+                for (o, (&ia_cone, &ia_rod)) in targets.iter_mut().zip(cone[at.clone()].iter().zip(&rod[at])) {
+                    *o = op.adapted(ia_cone, ia_rod);
+                }
+                for ((p, c), target) in pixels.iter_mut().zip(courses.iter_mut()).zip(targets.iter()) {
+                    let sigma_cone = c[0].update(target[0], t, System::Cone, &op.cone, course);
+                    let sigma_rod = c[1].update(target[1], t, System::Rod, &op.rod, course);
+                    *p = display_pixel(*p, colour::scotopic(*p), sigma_cone, sigma_rod, target[2], sigma_disp);
+                }
+            },
+        );
         self.state = Some(state);
-        Ok(Mapped { display: Frame::new(w, h, out).expect("frame size"), adaptation: maps })
+        Ok(Mapped { display, adaptation: maps })
     }
 
     /// Bytes of adaptation state held (one frame's worth, whatever the length of the sequence).

@@ -56,3 +56,15 @@ pub fn for_each_row_pair<A: Send, B: Send>(
     let w = width.max(1);
     a.par_chunks_mut(w).zip(b.par_chunks_mut(w)).enumerate().for_each(|(y, (ra, rb))| f(y, ra, rb));
 }
+
+/// [`for_each_row_pair`] with a scratch value per task (made by `init`, reused for every row the task takes).
+pub fn for_each_row_pair_with<A: Send, B: Send, S>(
+    a: &mut [A],
+    b: &mut [B],
+    width: usize,
+    init: impl Fn() -> S + Sync + Send,
+    f: impl Fn(&mut S, usize, &mut [A], &mut [B]) + Sync + Send,
+) {
+    let w = width.max(1);
+    a.par_chunks_mut(w).zip(b.par_chunks_mut(w)).enumerate().for_each_init(init, |s, (y, (ra, rb))| f(s, y, ra, rb));
+}
