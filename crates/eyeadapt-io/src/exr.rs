@@ -419,20 +419,21 @@ fn read_with_exr(
         .map_err(exr_error)?;
     let mut pixels = crate::limits::black_pixels(w * h)?;
     let batch = BLOCKS_PER_THREAD * rayon::current_num_threads();
-    loop {
-        let compressed: Vec<Chunk> =
-            chunks.by_ref().take(batch).collect::<exr::error::Result<_>>().map_err(exr_error)?;
-        if compressed.is_empty() {
-            break;
-        }
-        let blocks: Vec<BlockPixels> = compressed
+    let mut next_batch = || -> std::result::Result<Vec<Chunk>, ErrorKind> {
+        chunks.by_ref().take(batch).collect::<exr::error::Result<_>>().map_err(exr_error)
+    };
+    let decode = |compressed: Vec<Chunk>| -> std::result::Result<Vec<BlockPixels>, ErrorKind> {
+        compressed
             .into_par_iter()
-            .map(|c| {
-                let block = decompress_chunk(c, &file_meta)?;
-                block_pixels(&block, header, &wanted, (w, h))
-            })
-            .collect::<std::result::Result<_, _>>()?;
-        copy_blocks(&mut pixels, w, blocks);
+            .map(|c| block_pixels(&decompress_chunk(c, &file_meta)?, header, &wanted, (w, h)))
+            .collect()
+    };
+    // The next batch of chunks is read from the file while this one is decompressed.
+    let mut compressed = next_batch()?;
+    while !compressed.is_empty() {
+        let (blocks, next) = rayon::join(|| decode(compressed), &mut next_batch);
+        copy_blocks(&mut pixels, w, blocks?);
+        compressed = next?;
     }
     if wanted.len() == 1 {
         pixels.iter_mut().for_each(|p| *p = [p[0]; 3]);

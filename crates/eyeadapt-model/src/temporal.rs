@@ -17,11 +17,13 @@ use crate::fastmath;
 
 /// `e^x` for the time courses, evaluated once per pixel and frame: [`fastmath::exp`] in f32 (within 2e-7 relative;
 /// below `e^-87` it gives `e^-87`, where every curve is 0 to far better than that).
+#[inline]
 fn exp(x: f64) -> f64 {
     f64::from(fastmath::exp(x as f32))
 }
 
 /// `ln x` for the time courses, [`fastmath::ln`] in f32 (`x` > 0).
+#[inline]
 fn ln(x: f64) -> f64 {
     f64::from(fastmath::ln(x as f32))
 }

@@ -222,9 +222,9 @@ impl Bits {
     /// holds after a refill.
     fn peek_all(&self) -> u64 {
         let (byte, shift) = (self.position() / 8, self.position() % 8);
-        let at = |i: usize| self.bytes.get(i).copied().map_or(0, u64::from);
-        let high = (0..8).fold(0u64, |acc, i| acc << 8 | at(byte + i));
-        high << shift | at(byte + 8) >> (8 - shift)
+        let at = byte.min(self.bytes.len() - 8);
+        let high = if at == byte { u64::from_be_bytes(self.bytes[at..at + 8].try_into().expect("8 bytes")) } else { 0 };
+        high << shift | self.bytes.get(byte + 8).copied().map_or(0, u64::from) >> (8 - shift)
     }
 
     /// Skip `n` bits (past the window's: a long code, the window is read afresh).
