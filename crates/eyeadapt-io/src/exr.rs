@@ -9,7 +9,9 @@
 //! subsampled block layout, B44 ([`b44`], where the crate's decoder mishandles subsampling) and the chroma
 //! reconstruction ([`yca`], OpenEXR's `RgbaInputFile` bit for bit). Binding OpenEXR's C library would add a system
 //! dependency and `unsafe` code (which the workspace forbids); patching a vendored `exr` would mean carrying
-//! changes through its validation, block and image layers. Everything else goes through the crate's reader.
+//! changes through its validation, block and image layers. PIZ blocks, the usual compression of HDR photographs,
+//! are decompressed by our own decoder ([`piz`]) for speed, the crate's output bit for bit. Everything else goes
+//! through the crate's reader.
 
 mod b44;
 mod piz;
