@@ -55,13 +55,14 @@ impl Course {
         if self.sigma_in == self.sigma_fin {
             return self.sigma_fin;
         }
-        let log_ratio = f64::from(fastmath::ln(self.sigma_in / self.sigma_fin).abs() * std::f32::consts::LOG10_E);
+        let ln_ratio = fastmath::ln(self.sigma_in / self.sigma_fin);
+        let log_ratio = f64::from(ln_ratio.abs() * std::f32::consts::LOG10_E);
         let elapsed = t - f64::from(self.start);
         if elapsed >= course.length(log_ratio) {
             return self.sigma_fin;
         }
         let f = course.fraction(system, self.direction, elapsed, f64::from(self.energy), log_ratio);
-        course.interpolate(self.sigma_in, self.sigma_fin, f)
+        course.interpolate(self.sigma_in, self.sigma_fin, ln_ratio, f)
     }
 
     /// Take the frame's target `sigma` at time `t`; returns `sigma_t`.

@@ -167,11 +167,10 @@ pub fn fitted_fraction(system: System, direction: Direction, t: f64, energy: f64
             if t <= delay || log_ratio <= 0.0 {
                 return 1.0;
             }
-            // Remaining log distance: softplus(d0 - rate (t - delay)), scaled so that it is d0 at the delay.
+            // The share of the log distance still to go: softplus(d0 - rate (t - delay)) over its value at the delay.
             let e = Fitted::ROD_EASE;
             let soft = |d: f64| e * ln(1.0 + exp(d / e)).max(d / e);
-            let remaining = soft(log_ratio - Fitted::ROD_RATE * (t - delay)) * log_ratio / soft(log_ratio);
-            (remaining / log_ratio).clamp(0.0, 1.0)
+            (soft(log_ratio - Fitted::ROD_RATE * (t - delay)) / soft(log_ratio)).clamp(0.0, 1.0)
         }
         (Direction::Light, System::Cone) => 0.75 * exp(-t / 2.0) + 0.25 * exp(-t / 30.0),
         (Direction::Light, System::Rod) => 0.5 * exp(-t / 4.0) + 0.5 * exp(-t / 40.0),
@@ -189,15 +188,17 @@ impl TimeCourse {
     }
 
     /// `sigma_t` between `sigma_in` and `sigma_fin` with `f` still to go: linear in sigma for the paper (Eq. 14,
-    /// 15), linear in `log sigma` for the fitted course (with [`crate::fastmath::powf`]).
+    /// 15), linear in `log sigma` for the fitted course; `ln_ratio` is [`crate::fastmath::ln`] of
+    /// `sigma_in / sigma_fin` (the caller has it from the course's distance), so the fitted course's power
+    /// `(sigma_in / sigma_fin)^f` is [`crate::fastmath::powf`]'s without a second logarithm.
     #[inline]
-    pub fn interpolate(self, sigma_in: f32, sigma_fin: f32, f: f64) -> f32 {
+    pub fn interpolate(self, sigma_in: f32, sigma_fin: f32, ln_ratio: f32, f: f64) -> f32 {
         match self {
             Self::Paper => (f64::from(sigma_fin) + f * (f64::from(sigma_in) - f64::from(sigma_fin))) as f32,
             // The ends exactly (the fast power is within 1e-6 of them, not on them).
             Self::Fitted if f >= 1.0 => sigma_in,
             Self::Fitted if f <= 0.0 => sigma_fin,
-            Self::Fitted => sigma_fin * crate::fastmath::powf(sigma_in / sigma_fin, f as f32),
+            Self::Fitted => sigma_fin * crate::fastmath::exp(f as f32 * ln_ratio),
         }
     }
 
@@ -280,10 +281,11 @@ mod tests {
 
     #[test]
     fn interpolation_by_hand() {
-        assert_eq!(TimeCourse::Paper.interpolate(100.0, 1.0, 0.5), 50.5);
-        assert!((TimeCourse::Fitted.interpolate(100.0, 1.0, 0.5) - 10.0).abs() < 1e-5);
-        assert_eq!(TimeCourse::Fitted.interpolate(100.0, 1.0, 0.0), 1.0);
-        assert_eq!(TimeCourse::Paper.interpolate(100.0, 1.0, 1.0), 100.0);
+        let ln100 = fastmath::ln(100.0);
+        assert_eq!(TimeCourse::Paper.interpolate(100.0, 1.0, ln100, 0.5), 50.5);
+        assert!((TimeCourse::Fitted.interpolate(100.0, 1.0, ln100, 0.5) - 10.0).abs() < 1e-5);
+        assert_eq!(TimeCourse::Fitted.interpolate(100.0, 1.0, ln100, 0.0), 1.0);
+        assert_eq!(TimeCourse::Paper.interpolate(100.0, 1.0, ln100, 1.0), 100.0);
     }
 
     #[test]
