@@ -382,10 +382,11 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
     })
 }
 
-/// Blocks decompressed at a time, per thread: enough to keep every thread busy between the serial steps (reading the
-/// chunks, copying the blocks in; 16 read a 16.8 MP PIZ file in 790 ms, 4 in 830), few enough that the blocks in
-/// memory stay well below the frame (32 PIZ blocks of 32 lines: a third of a 16.8 MP frame, while the read's peak is
-/// far below the filter's).
+/// Blocks decompressed at a time, per thread: enough to keep every thread busy between the copies of the batches
+/// into the frame (the next batch's chunks are read from the file meanwhile; with the crate's PIZ decoder and serial
+/// reads, 16 read a 16.8 MP file in 790 ms, 4 in 830), few enough that the blocks in memory stay well below the
+/// frame (32 PIZ blocks of 32 lines: a third of a 16.8 MP frame, and the next batch still compressed; the read's
+/// peak is far below the filter's).
 const BLOCKS_PER_THREAD: usize = 16;
 
 /// Data-window RGB of part `index` through the `exr` crate's block layer. Chunks are read in file order, decompressed
@@ -443,8 +444,8 @@ fn read_with_exr(
     Ok(pixels)
 }
 
-/// A chunk decompressed: PIZ by our decoder ([`piz`], several times faster than the crate's), everything else
-/// (and PIZ stored raw, or on a big-endian machine) by the `exr` crate.
+/// A chunk decompressed: PIZ by our decoder ([`piz`], about twice as fast as the crate's), everything else (and PIZ
+/// stored raw, in parts with subsampled channels, or on a big-endian machine) by the `exr` crate.
 fn decompress_chunk(
     chunk: exr::block::chunk::Chunk,
     meta: &MetaData,

@@ -77,9 +77,10 @@ impl Display {
         pixels
     }
 
-    /// [`Display::to_sdr`] for every pixel of `run`, in place. Not generic and not inlined: the loop is compiled
+    /// [`Display::to_sdr`] for every pixel of `run`, in place. Not generic and never inlined: the loop is compiled
     /// (and vectorized) here, whatever the crate that calls it (inlined into the PNG writer's closures, it once
     /// compiled to a scalar call per pixel after an unrelated change in that crate, and the write took 1.6x as long).
+    #[inline(never)]
     pub fn run_to_sdr(&self, run: &mut [[f32; 3]]) {
         let display = *self;
         run.iter_mut().for_each(|p| *p = display.to_sdr(*p));

@@ -2,7 +2,7 @@
 //! 16-bit values present and its reverse lookup table, a canonical Huffman code with a run-length symbol, and a
 //! 2-D Haar-like wavelet per channel. Ours, not the `exr` crate's, for speed: its Huffman decoder reads a byte at a
 //! time and builds a 16 K-entry table of enum values for every block (a third of the time of a 1080p sequence went
-//! there); this one decodes from a 64-bit window through a 4 K table of plain integers. Its output is the crate's,
+//! there); this one decodes from a 64-bit window through a 16 K-entry table of plain integers. Its output is the crate's,
 //! bit for bit (tests below, on every PIZ file of `../shared/data`), and a damaged block is an error, never a panic.
 
 use crate::error::{invalid, ErrorKind};
@@ -18,8 +18,12 @@ const BITMAP_BYTES: usize = VALUES / 8;
 /// samples of the line, little-endian.
 pub(super) fn decompress(data: &[u8], width: usize, lines: usize, words: &[usize]) -> Result<Vec<u8>, ErrorKind> {
     let damaged = |what: &str| invalid(format!("OpenEXR: damaged PIZ block ({what})"));
-    let per_line: usize = words.iter().map(|w| w * width).sum();
-    let total = per_line.checked_mul(lines).ok_or_else(|| damaged("size"))?;
+    let per_line = words.iter().try_fold(0usize, |sum, w| sum.checked_add(w.checked_mul(width)?));
+    let total = per_line.and_then(|n| n.checked_mul(lines)).ok_or_else(|| damaged("size"))?;
+    if total == 0 {
+        return Ok(Vec::new());
+    }
+    let per_line = total / lines;
     let mut rest = data;
     let min = usize::from(u16::from_le_bytes(take(&mut rest).ok_or_else(|| damaged("bitmap range"))?));
     let max = usize::from(u16::from_le_bytes(take(&mut rest).ok_or_else(|| damaged("bitmap range"))?));
@@ -37,8 +41,7 @@ pub(super) fn decompress(data: &[u8], width: usize, lines: usize, words: &[usize
     let length = usize::try_from(length).map_err(|_| damaged("length"))?;
     let coded = rest.get(..length).unwrap_or(rest);
 
-    let mut values = vec![0u16; total];
-    huffman(coded, &mut values).map_err(damaged)?;
+    let mut values = huffman(coded, total).map_err(damaged)?;
     let starts: Vec<usize> = words.iter().scan(0, |s, &w| Some(std::mem::replace(s, *s + w * width * lines))).collect();
     for (&w, &start) in words.iter().zip(&starts) {
         let channel = &mut values[start..start + w * width * lines];
@@ -53,8 +56,8 @@ pub(super) fn decompress(data: &[u8], width: usize, lines: usize, words: &[usize
     }
 
     // Interleave the channels line by line, each value through the lookup table.
-    let mut out = vec![0u8; 2 * total];
-    for (y, line) in out.chunks_exact_mut(2 * per_line.max(1)).enumerate() {
+    let mut out = zeroed(2 * total).map_err(damaged)?;
+    for (y, line) in out.chunks_exact_mut(2 * per_line).enumerate() {
         let mut line = line.chunks_exact_mut(2);
         for (&w, &start) in words.iter().zip(&starts) {
             for (&v, o) in values[start + y * w * width..][..w * width].iter().zip(line.by_ref()) {
@@ -63,6 +66,14 @@ pub(super) fn decompress(data: &[u8], width: usize, lines: usize, words: &[usize
         }
     }
     Ok(out)
+}
+
+/// `n` zeros, or an error where the memory cannot be had (the size comes from the file).
+fn zeroed<T: Copy + Default>(n: usize) -> Result<Vec<T>, &'static str> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| "larger than the memory")?;
+    v.resize(n, T::default());
+    Ok(v)
 }
 
 /// The first `N` bytes of `rest`, taken off it.
@@ -115,7 +126,7 @@ struct Code {
     /// Symbols ordered by code length, then value.
     symbols: Vec<u32>,
     /// `symbol << 8 | length` for the codes of up to [`TABLE_BITS`] bits, indexed by the next [`TABLE_BITS`] bits of
-    /// the stream; 0 where a longer code starts.
+    /// the stream; 0 where a longer code starts, or no code.
     table: Vec<u32>,
 }
 
@@ -129,9 +140,15 @@ impl Code {
             count[usize::from(l)] += 1;
         }
         let mut first = [0u64; MAX_CODE + 1];
-        let mut next = 0u64;
+        let (mut next, mut odd) = (0u64, false);
         for l in (1..=MAX_CODE).rev() {
+            // An odd number of codes at and below a length (a code the halving drops) makes the last of them a
+            // prefix of the first shorter code: lengths no Huffman coder gives (OpenEXR refuses most such tables).
+            if odd && count[l] > 0 {
+                return Err("code table");
+            }
             first[l] = next;
+            odd |= (next + count[l] as u64) % 2 == 1;
             next = (next + count[l] as u64) >> 1;
         }
         let mut offset = [0usize; MAX_CODE + 1];
@@ -245,8 +262,9 @@ impl Bits {
 
 /// OpenEXR's Huffman stream (`hufUncompress`): a 20-byte header (lowest and highest symbol, table size, number of
 /// coded bits, a spare word), the packed code lengths, then the codes. The highest symbol is the run-length code: it
-/// is followed by 8 bits, how many more copies of the value before it follow. `out` must come out exactly filled.
-fn huffman(data: &[u8], out: &mut [u16]) -> Result<(), &'static str> {
+/// is followed by 8 bits, how many more copies of the value before it follow. The stream must give exactly `count`
+/// values.
+fn huffman(data: &[u8], count: usize) -> Result<Vec<u16>, &'static str> {
     let mut rest = data;
     let mut word = || take::<4>(&mut rest).map(u32::from_le_bytes).ok_or("header");
     let (lo, hi, _table_size, bit_count, _spare) = (word()?, word()?, word()?, word()?, word()?);
@@ -259,10 +277,16 @@ fn huffman(data: &[u8], out: &mut [u16]) -> Result<(), &'static str> {
     if bit_count.div_ceil(8) > coded.len() {
         return Err("shorter than its bit count");
     }
+    // At most 255 values per 9 bits (a 1-bit run code and its count) and one per bit: checked before the values'
+    // memory is taken.
+    if count > (bit_count / 9 + 1) * 255 + bit_count {
+        return Err("more values than its bits can hold");
+    }
+    let mut out = Vec::new();
+    out.try_reserve_exact(count).map_err(|_| "larger than the memory")?;
     let code = Code::new(&lengths)?;
     let run = hi as u32;
     let mut bits = Bits::new(&coded[..bit_count.div_ceil(8)]);
-    let mut n = 0usize;
     while bits.position() < bit_count {
         let (symbol, length) = match code.short(bits.window) {
             Some(found) => found,
@@ -276,19 +300,23 @@ fn huffman(data: &[u8], out: &mut [u16]) -> Result<(), &'static str> {
             if bits.position() > bit_count {
                 return Err("run past the end");
             }
-            let last = *n.checked_sub(1).and_then(|i| out.get(i)).ok_or("run before any value")?;
-            out.get_mut(n..n + repeat).ok_or("too many values")?.fill(last);
-            n += repeat;
+            let &last = out.last().ok_or("run before any value")?;
+            if out.len() + repeat > count {
+                return Err("too many values");
+            }
+            out.extend(std::iter::repeat_n(last, repeat));
         } else {
-            *out.get_mut(n).ok_or("too many values")? = u16::try_from(symbol).map_err(|_| "invalid symbol")?;
-            n += 1;
+            if out.len() == count {
+                return Err("too many values");
+            }
+            out.push(u16::try_from(symbol).map_err(|_| "invalid symbol")?);
         }
         bits.refill();
     }
     if bits.position() > bit_count {
         Err("code past the end")
-    } else if n == out.len() {
-        Ok(())
+    } else if out.len() == count {
+        Ok(out)
     } else {
         Err("too few values")
     }
@@ -368,7 +396,7 @@ fn wavelet_decode<const FOURTEEN: bool>(v: &mut [u16], (nx, ny): (usize, usize),
     while p >= 1 {
         let (ox1, oy1, ox2, oy2) = (ox * p, oy * p, ox * p2, oy * p2);
         let mut py = 0;
-        // The last full pair of rows and columns starts at n - p2 (rows and columns of pairs p2 apart).
+        // The last full pair of rows starts at ny - p2, of columns at nx - p2 (pairs p2 apart).
         let (ey, ex) = (oy * (ny - p2), ox * (nx - p2));
         while py <= ey {
             let mut px = py;
@@ -506,6 +534,22 @@ mod tests {
             blocks += 1;
         }
         assert_eq!(blocks, h.div_ceil(32));
+    }
+
+    #[test]
+    fn impossible_sizes_and_code_tables_are_refused_before_any_work() {
+        // Codes "0" and "00" (lengths 1 and 2): the canonical code of such lengths is not prefix-free.
+        assert!(super::Code::new(&vec![(5, 1), (6, 2)]).is_err());
+        assert!(super::Code::new(&vec![(5, 1), (6, 2), (7, 2)]).is_ok());
+        // An empty block; one whose size overflows; one asking for 2^40 values of 80 coded bits (refused before the
+        // values' memory is taken, which a test run without 8 TB shows by passing).
+        assert!(super::decompress(&[], 0, 7, &[2]).unwrap().is_empty());
+        assert!(super::decompress(&[0; 64], usize::MAX / 2, 3, &[2, 1]).is_err());
+        let mut block = vec![1u8, 0, 0, 0, 36, 0, 0, 0]; // an empty bitmap range (1..=0), 36 bytes of Huffman stream
+        block.extend([0u32, 1, 0, 80, 0].iter().flat_map(|v| v.to_le_bytes())); // symbols 0..=1, 80 bits
+        block.extend([0u8; 16]);
+        let e = super::decompress(&block, 1 << 20, 1 << 20, &[1]).unwrap_err();
+        assert!(e.to_string().contains("more values than its bits can hold"), "{e}");
     }
 
     #[test]
