@@ -51,10 +51,9 @@ pub fn for_each_row_pair<A: Send, B: Send>(
     a: &mut [A],
     b: &mut [B],
     width: usize,
-    f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
+    f: impl Fn(usize, &mut [A], &mut [B]) + Sync + Send,
 ) {
-    let w = width.max(1);
-    a.par_chunks_mut(w).zip(b.par_chunks_mut(w)).enumerate().for_each(|(y, (ra, rb))| f(y, ra, rb));
+    for_each_row_pair_with(a, b, width, || (), move |_, y, ra, rb| f(y, ra, rb));
 }
 
 /// [`for_each_row_pair`] with a scratch value per task (made by `init`, reused for every row the task takes).

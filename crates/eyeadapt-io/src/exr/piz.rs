@@ -56,7 +56,8 @@ pub(super) fn decompress(data: &[u8], width: usize, lines: usize, words: &[usize
     }
 
     // Interleave the channels line by line, each value through the lookup table.
-    let mut out = zeroed(2 * total).map_err(damaged)?;
+    let mut out = with_room(2 * total).map_err(damaged)?;
+    out.resize(2 * total, 0u8);
     for (y, line) in out.chunks_exact_mut(2 * per_line).enumerate() {
         let mut line = line.chunks_exact_mut(2);
         for (&w, &start) in words.iter().zip(&starts) {
@@ -68,11 +69,11 @@ pub(super) fn decompress(data: &[u8], width: usize, lines: usize, words: &[usize
     Ok(out)
 }
 
-/// `n` zeros, or an error where the memory cannot be had (the size comes from the file).
-fn zeroed<T: Copy + Default>(n: usize) -> Result<Vec<T>, &'static str> {
+/// An empty vector with room for `n` values, or an error where the memory cannot be had (the size comes from the
+/// file: an allocation failure would abort the process).
+fn with_room<T>(n: usize) -> Result<Vec<T>, &'static str> {
     let mut v = Vec::new();
     v.try_reserve_exact(n).map_err(|_| "larger than the memory")?;
-    v.resize(n, T::default());
     Ok(v)
 }
 
@@ -282,8 +283,7 @@ fn huffman(data: &[u8], count: usize) -> Result<Vec<u16>, &'static str> {
     if count > (bit_count / 9 + 1) * 255 + bit_count {
         return Err("more values than its bits can hold");
     }
-    let mut out = Vec::new();
-    out.try_reserve_exact(count).map_err(|_| "larger than the memory")?;
+    let mut out = with_room(count)?;
     let code = Code::new(&lengths)?;
     let run = hi as u32;
     let mut bits = Bits::new(&coded[..bit_count.div_ceil(8)]);
