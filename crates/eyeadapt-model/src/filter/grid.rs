@@ -209,22 +209,20 @@ impl Placement {
     }
 }
 
-/// The `ln I` runs of pixel row `y` per grid column: pixel `x` touches cells `gz`, `gz + 1` of columns `gx`,
-/// `gx + 1` (runs of pixels share a column, so a span is widened once per run).
-fn row_spans(columns: &[(usize, f32)], zs: &[f32], l: &Layout) -> Vec<Span> {
-    let mut used = vec![Span::EMPTY; l.gw];
+/// The `ln I` runs of a pixel row per grid column, into `used` (`gw` spans, empty): pixel `x` touches cells `gz`,
+/// `gz + 1` of columns `gx`, `gx + 1` (runs of pixels share a column, so a span is widened once per run).
+fn row_spans(used: &mut [Span], columns: &[(usize, f32)], zs: &[f32], l: &Layout) {
     let mut run = (usize::MAX, Span::EMPTY);
     for (&(gx, _), &z) in columns.iter().zip(zs) {
         let gz = cell(z, l.gz).0;
         if gx != run.0 {
-            mark(&mut used, run);
+            mark(used, run);
             run = (gx, Span { lo: gz, hi: gz + 2 });
         } else {
             run.1 = Span { lo: run.1.lo.min(gz), hi: run.1.hi.max(gz + 2) };
         }
     }
-    mark(&mut used, run);
-    used
+    mark(used, run);
 }
 
 /// Widen the spans of columns `gx` and `gx + 1` (a pixel's two corners along x) by `span`; nothing for the empty run
@@ -236,19 +234,31 @@ fn mark(used: &mut [Span], (gx, span): (usize, Span)) {
     }
 }
 
+/// Each pixel row's spans per grid column, `gw` a row, in one buffer (not a vector a row).
+struct RowSpans {
+    gw: usize,
+    spans: Vec<Span>,
+}
+
+impl RowSpans {
+    fn row(&self, y: usize) -> &[Span] {
+        &self.spans[y * self.gw..(y + 1) * self.gw]
+    }
+}
+
 /// The cells the splat will write, per grid column (the occupancy `O`; each pixel row's spans go to the grid rows
 /// below and above it), and each pixel row's spans.
-type Occupancy = (Vec<Span>, Vec<Vec<Span>>);
+type Occupancy = (Vec<Span>, RowSpans);
 
 fn occupancy(zs: &[f32], p: &Placement, w: usize, l: &Layout) -> Occupancy {
     let (columns, rows) = (&p.columns, &p.rows);
-    let per_row: Vec<Vec<Span>> = (0..rows.len())
-        .into_par_iter()
-        .with_min_len(16)
-        .map(|y| row_spans(columns, &zs[y * w..(y + 1) * w], l))
-        .collect();
+    let mut per_row = RowSpans { gw: l.gw, spans: vec![Span::EMPTY; l.gw * rows.len()] };
+    per_row.spans.par_chunks_mut(l.gw).enumerate().with_min_len(16).for_each(|(y, used)| {
+        row_spans(used, columns, &zs[y * w..(y + 1) * w], l);
+    });
     let mut spans = vec![Span::EMPTY; l.gw * l.gh];
-    for (&(gy, _), used) in rows.iter().zip(&per_row) {
+    for (y, &(gy, _)) in rows.iter().enumerate() {
+        let used = per_row.row(y);
         for g in [gy, gy + 1] {
             for (s, &u) in spans[g * l.gw..(g + 1) * l.gw].iter_mut().zip(used) {
                 *s = s.hull(u);
@@ -277,7 +287,7 @@ fn splat_row(cells: &mut [Cell], columns: &[(usize, f32)], zs: &[f32], values: &
 /// pixel row is splatted along x and `ln I` into a row buffer, which is then added to the grid rows below and above
 /// it. Pixel rows are grouped by the grid row below them; groups of one parity write disjoint pairs of grid rows,
 /// so they run in parallel, and every cell receives its sums in the same order whatever the number of threads.
-fn splat(values: &[f32], zs: &[f32], p: &Placement, l: &Layout, mut grid: Bands, per_row: &[Vec<Span>]) -> Bands {
+fn splat(values: &[f32], zs: &[f32], p: &Placement, l: &Layout, mut grid: Bands, per_row: &RowSpans) -> Bands {
     let (rows, groups, columns, w) = (&p.rows, &p.groups, &p.columns, p.columns.len());
     let row_start: Vec<usize> =
         (0..=l.gh).map(|gy| grid.start.get(gy * l.gw).copied().unwrap_or(grid.cells.len())).collect();
@@ -300,7 +310,7 @@ fn splat(values: &[f32], zs: &[f32], p: &Placement, l: &Layout, mut grid: Bands,
                     splat_row(&mut buf.cells, columns, &zs[row.clone()], &values[row], l.gz);
                     let ty = rows[y].1;
                     for (g, wy) in [(gy, 1.0 - ty), (gy + 1, ty)] {
-                        for (gx, &used) in per_row[y].iter().enumerate() {
+                        for (gx, &used) in per_row.row(y).iter().enumerate() {
                             let c = g * l.gw + gx;
                             // This row's cells of the column, within the column's span (the occupancy holds them).
                             let at = start[c] - row_start[gy] + used.cells().start.saturating_sub(spans[c].lo);
@@ -311,7 +321,7 @@ fn splat(values: &[f32], zs: &[f32], p: &Placement, l: &Layout, mut grid: Bands,
                             }
                         }
                     }
-                    buf.used.copy_from_slice(&per_row[y]);
+                    buf.used.copy_from_slice(per_row.row(y));
                     buf.clear(l.gz);
                 }
             },
@@ -550,7 +560,7 @@ fn slice_row(row: &mut [f32], cells: &[Cell], columns: &[(usize, f32)], values: 
 /// two grid rows around it are interpolated in y into a row buffer (over the spans of the columns its pixels can
 /// reach), which the pixels then read bilinearly in x and `ln I`. Where the grid holds no weight the pixel keeps its
 /// own value. The result is written over the coordinates `zs` (no fresh buffer to fault in).
-fn slice(grid: &Bands, values: &[f32], mut zs: Vec<f32>, p: &Placement, l: &Layout, per_row: &[Vec<Span>]) -> Vec<f32> {
+fn slice(grid: &Bands, values: &[f32], mut zs: Vec<f32>, p: &Placement, l: &Layout, per_row: &RowSpans) -> Vec<f32> {
     let (rows, columns, w) = (&p.rows, &p.columns, p.columns.len());
     schedule::for_each_band(
         &mut zs,
@@ -559,7 +569,7 @@ fn slice(grid: &Bands, values: &[f32], mut zs: Vec<f32>, p: &Placement, l: &Layo
         |buf, y, row| {
             let (gy, ty) = rows[y];
             // The cells this row's pixels read, which its splat wrote into both grid rows around it.
-            for (gx, &used) in per_row[y].iter().enumerate() {
+            for (gx, &used) in per_row.row(y).iter().enumerate() {
                 let (below, above) = (gy * l.gw + gx, (gy + 1) * l.gw + gx);
                 buf.used[gx] = used;
                 let column = &mut buf.cells[gx * l.gz..(gx + 1) * l.gz];
