@@ -94,6 +94,14 @@ impl Course {
     }
 }
 
+/// Eq. (4) and (11) for a row of adaptation luminances of cones and rods: each pixel's fully adapted
+/// `[sigma_cone, sigma_rod, mes]`, as the static operator computes them (a plain loop, which vectorizes).
+fn row_targets(op: StaticOperator, out: &mut [[f32; 3]], cone: &[f32], rod: &[f32]) {
+    for (o, (&c, &r)) in out.iter_mut().zip(cone.iter().zip(rod)) {
+        *o = op.adapted(c, r);
+    }
+}
+
 /// Per-pixel adaptation state of cones and rods.
 #[derive(Clone, Debug, PartialEq)]
 struct State {
@@ -190,9 +198,7 @@ impl<'f> Adapter<'f> {
         // `move`: the operator is the closure's own copy (see `StaticOperator::respond_in_place`).
         schedule::for_each_row(&mut out, w, move |y, row| {
             let at = y * w..(y + 1) * w;
-            for (o, (&c, &r)) in row.iter_mut().zip(cone[at.clone()].iter().zip(&rod[at])) {
-                *o = op.adapted(c, r);
-            }
+            row_targets(op, row, &cone[at.clone()], &rod[at]);
         });
         out
     }
@@ -234,9 +240,9 @@ impl<'f> Adapter<'f> {
         let sigma_disp = op.display.sigma();
         let (cone, rod) = (maps.cone.values(), maps.rod.values());
         let mut display = scene;
-        // Each pixel's targets (Eq. 4, 11) are computed a row at a time (a plain loop, which vectorizes), not stored
-        // for the frame: a frame-sized buffer less to write, read and, in every frame, fault in. `move`: constants
-        // copied into the closure, kept in registers (see `StaticOperator::respond_in_place`).
+        // Each pixel's targets (Eq. 4, 11) are computed a row at a time ([`row_targets`]), not stored for the frame:
+        // a frame-sized buffer less to write, read and, in every frame, fault in. `move`: constants copied into the
+        // closure, kept in registers (see `StaticOperator::respond_in_place`).
         let row_of_targets = move || vec![[0.0f32; 3]; w];
         let courses = &mut state.courses;
         schedule::for_each_row_pair_with(
@@ -246,9 +252,7 @@ impl<'f> Adapter<'f> {
             row_of_targets,
             move |targets, y, pixels, courses| {
                 let at = y * w..(y + 1) * w;
-                for (o, (&ia_cone, &ia_rod)) in targets.iter_mut().zip(cone[at.clone()].iter().zip(&rod[at])) {
-                    *o = op.adapted(ia_cone, ia_rod);
-                }
+                row_targets(op, targets, &cone[at.clone()], &rod[at]);
                 for ((p, c), target) in pixels.iter_mut().zip(courses.iter_mut()).zip(targets.iter()) {
                     let sigma_cone = c[0].update(target[0], t, System::Cone, &op.cone, course);
                     let sigma_rod = c[1].update(target[1], t, System::Rod, &op.rod, course);

@@ -198,7 +198,10 @@ impl TimeCourse {
             // The ends exactly (the fast power is within 1e-6 of them, not on them).
             Self::Fitted if f >= 1.0 => sigma_in,
             Self::Fitted if f <= 0.0 => sigma_fin,
-            Self::Fitted => sigma_fin * crate::fastmath::exp(f as f32 * ln_ratio),
+            Self::Fitted => {
+                debug_assert_eq!(ln_ratio, crate::fastmath::ln(sigma_in / sigma_fin), "ln_ratio of these sigmas");
+                sigma_fin * crate::fastmath::exp(f as f32 * ln_ratio)
+            }
         }
     }
 
