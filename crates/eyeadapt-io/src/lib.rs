@@ -256,21 +256,23 @@ fn sanitize(pixels: &mut [[f32; 3]]) -> Sanitized {
     let (mut s, max_finite) = pixels
         .par_chunks_mut(PIXELS_PER_TASK)
         .map(|chunk| {
-            let (mut s, mut max) = (Sanitized::default(), 0.0f32);
+            // Without branches, so the compiler vectorizes it (the branchy loop took 2.5% of a 16.8 MP `map`); the
+            // counts fit u32 (PIXELS_PER_TASK * 3 samples).
+            let (mut nan, mut negative, mut infinite, mut max) = (0u32, 0u32, 0u32, 0.0f32);
             for v in chunk.iter_mut().flatten() {
-                if v.is_nan() {
-                    s.nan += 1;
-                    *v = 0.0;
-                } else if *v < 0.0 {
-                    s.negative += 1;
-                    *v = 0.0;
-                } else if *v == f32::INFINITY {
-                    s.infinite += 1;
-                } else {
-                    max = max.max(*v);
+                let x = *v;
+                let (is_nan, is_negative, is_infinite) = (x.is_nan(), x < 0.0, x == f32::INFINITY);
+                nan += u32::from(is_nan);
+                negative += u32::from(is_negative);
+                infinite += u32::from(is_infinite);
+                *v = if is_nan || is_negative { 0.0 } else { x };
+                // A comparison: false for NaN and +Inf is kept out.
+                if x > max && x < f32::INFINITY {
+                    max = x;
                 }
             }
-            (s, max)
+            let count = |n: u32| n as usize;
+            (Sanitized { nan: count(nan), infinite: count(infinite), negative: count(negative) }, max)
         })
         .reduce(|| (Sanitized::default(), 0.0), |(a, m), (b, n)| (add(a, b), m.max(n)));
     if s.infinite > 0 {

@@ -11,19 +11,36 @@ pub fn for_each_row<T: Send>(out: &mut [T], width: usize, f: impl Fn(usize, &mut
     out.par_chunks_mut(width.max(1)).enumerate().for_each(|(y, row)| f(y, row));
 }
 
-/// Elements per parallel task of [`map`].
-const MAP_CHUNK: usize = 1 << 14;
+/// Elements per parallel task of [`bounds`].
+const CHUNK: usize = 1 << 14;
 
-/// Map every element of `input` to a new vector in parallel. Each task runs a plain loop over its chunk (which the
-/// compiler vectorizes where `f` allows; an element-by-element parallel collect does not).
-pub fn map<A: Sync, B: Send + Copy + Default>(input: &[A], f: impl Fn(&A) -> B + Sync) -> Vec<B> {
-    let mut out = vec![B::default(); input.len()];
-    out.par_chunks_mut(MAP_CHUNK).zip(input.par_chunks(MAP_CHUNK)).for_each(|(o, i)| {
-        for (o, i) in o.iter_mut().zip(i) {
-            *o = f(i);
-        }
-    });
-    out
+/// The least and the greatest of `values` in parallel, NaN ignored (`(f32::MAX, f32::MIN)` when there is none).
+/// Each task keeps eight running bounds, which the compiler turns into vector minima and maxima (an element-by-element
+/// parallel fold did not vectorize: 3% of a 16.8 MP `map`).
+pub fn bounds(values: &[f32]) -> (f32, f32) {
+    const LANES: usize = 8;
+    let merge = |(a, b): (f32, f32), (c, d): (f32, f32)| (a.min(c), b.max(d));
+    values
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let (mut lo, mut hi) = ([f32::MAX; LANES], [f32::MIN; LANES]);
+            let lanes = chunk.chunks_exact(LANES);
+            let rest = lanes.remainder().iter().fold((f32::MAX, f32::MIN), |acc, &v| merge(acc, (v, v)));
+            for group in lanes {
+                for k in 0..LANES {
+                    // Comparisons, not f32::min/max: those keep a NaN out at a cost the vector code pays per lane;
+                    // a comparison with NaN is false, so NaN is skipped either way.
+                    if group[k] < lo[k] {
+                        lo[k] = group[k];
+                    }
+                    if group[k] > hi[k] {
+                        hi[k] = group[k];
+                    }
+                }
+            }
+            lo.iter().zip(&hi).fold(rest, |acc, (&l, &h)| merge(acc, (l, h)))
+        })
+        .reduce(|| (f32::MAX, f32::MIN), merge)
 }
 
 /// Run `f(first_row, rows)` on bands of `width`-long rows of `out`, a few bands per thread, in parallel: for passes
@@ -66,4 +83,24 @@ pub fn for_each_row_pair_with<A: Send, B: Send, S>(
 ) {
     let w = width.max(1);
     a.par_chunks_mut(w).zip(b.par_chunks_mut(w)).enumerate().for_each_init(init, |s, (y, (ra, rb))| f(s, y, ra, rb));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounds_match_a_plain_fold_at_every_length() {
+        // Lengths around the lane count and the chunk size, a NaN and the extremes at the ends and in a remainder.
+        for n in [0, 1, 7, 8, 9, 100, CHUNK - 1, CHUNK, CHUNK + 9, 3 * CHUNK + 5] {
+            let mut v: Vec<f32> = (0..n).map(|i| ((i * 7919) % 1000) as f32 * 0.5 + 1.0).collect();
+            if n > 2 {
+                v[n / 2] = f32::NAN;
+                v[n - 1] = -3.0;
+                v[0] = 1e9;
+            }
+            let plain = v.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+            assert_eq!(bounds(&v), plain, "length {n}");
+        }
+    }
 }

@@ -77,10 +77,8 @@ impl AdaptationFilter for BilateralGrid {
     fn filter(&self, luminance: &Plane, kernel: &BilateralKernel) -> Plane {
         let (w, h) = (luminance.width(), luminance.height());
         let values = luminance.values();
-        let (lo, hi) = values
-            .par_iter()
-            .fold(|| (f32::MAX, f32::MIN_POSITIVE), |(a, b), &v| (a.min(v), b.max(v)))
-            .reduce(|| (f32::MAX, f32::MIN_POSITIVE), |(a, b), (c, d)| (a.min(c), b.max(d)));
+        let (lo, hi) = schedule::bounds(values);
+        let hi = hi.max(f32::MIN_POSITIVE);
         let ln = |v: f32| fastmath::ln(v.max(f32::MIN_POSITIVE));
         let (z_min, z_max) = (ln(lo), ln(hi).max(ln(lo)));
 
