@@ -49,16 +49,17 @@ impl Default for BilateralGrid {
     }
 }
 
-/// Trilinear position of a coordinate on an axis of `last` cells: the lower cell (at most `last - 2`, so the
-/// upper one exists) and the weight of the upper one.
-#[inline]
-fn cell(coord: f32, last: usize) -> (usize, f32) {
+/// Trilinear position of a coordinate on an axis of `len` cells: the lower cell (at most `len - 2`, so the upper one
+/// exists) and the weight of the upper one.
+#[inline(always)]
+fn cell(coord: f32, len: usize) -> (u32, f32) {
     let c = coord.max(0.0);
-    // Truncation is floor for c >= 0 (and avoids a libm call). Through u32, not usize: f32 <-> u32 are single
-    // instructions on x86-64, f32 <-> usize are not (this sits on the splat's and the slice's critical path); the
-    // grid has far fewer than 2^32 cells along an axis (MAX_CELLS).
-    let i = (c as u32).min(last.saturating_sub(2) as u32);
-    (i as usize, (c - i as f32).clamp(0.0, 1.0))
+    // Truncation is floor for c >= 0 (and avoids a libm call). Through i32: f32 -> i32 is one instruction on x86-64,
+    // scalar or vector, f32 -> u32 and f32 -> usize are not (this sits on the splat's and the slice's critical path;
+    // through u32 the vectorized placement of the pixels was 2% slower a plane); the grid has far fewer than 2^31
+    // cells along an axis (MAX_CELLS).
+    let i = (c as i32).min(len.saturating_sub(2) as i32);
+    (i as u32, (c - i as f32).clamp(0.0, 1.0))
 }
 
 struct Layout {
@@ -207,8 +208,12 @@ fn group_by_cell(placed: &[(usize, f32)], n: usize) -> Vec<std::ops::Range<usize
 
 impl Placement {
     fn new(w: usize, h: usize, l: &Layout) -> Self {
-        let rows: Vec<(usize, f32)> = (0..h).map(|y| cell(y as f32 / l.cell_px, l.gh)).collect();
-        let columns: Vec<(usize, f32)> = (0..w).map(|x| cell(x as f32 / l.cell_px, l.gw)).collect();
+        let place = |at: usize, len: usize| {
+            let (i, t) = cell(at as f32 / l.cell_px, len);
+            (i as usize, t)
+        };
+        let rows: Vec<(usize, f32)> = (0..h).map(|y| place(y, l.gh)).collect();
+        let columns: Vec<(usize, f32)> = (0..w).map(|x| place(x, l.gw)).collect();
         let (groups, column_groups) = (group_by_cell(&rows, l.gh), group_by_cell(&columns, l.gw));
         let column_offsets = columns.iter().map(|&(gx, _)| (gx * l.gz) as u32).collect();
         let column_weights = columns.iter().map(|&(_, tx)| tx).collect();
@@ -219,11 +224,10 @@ impl Placement {
 /// The `ln I` runs of a pixel row per grid column, into `used` (`gw` spans, empty): pixel `x` touches cells `gz`,
 /// `gz + 1` of columns `gx`, `gx + 1`; the pixels of one lower column widen both columns' spans once.
 fn row_spans(used: &mut [Span], column_groups: &[std::ops::Range<usize>], zs: &[f32], l: &Layout) {
-    let last = l.gz.saturating_sub(2) as i32;
     for (gx, pixels) in column_groups.iter().enumerate().filter(|(_, p)| !p.is_empty()) {
-        // As [`cell`] does, a min/max reduction the compiler vectorizes.
-        let (lo, hi) = zs[pixels.clone()].iter().fold((i32::MAX, 0), |(lo, hi), &z| {
-            let i = (z.max(0.0) as i32).min(last);
+        // A min/max reduction, which the compiler vectorizes.
+        let (lo, hi) = zs[pixels.clone()].iter().fold((u32::MAX, 0), |(lo, hi), &z| {
+            let i = cell(z, l.gz).0;
             (lo.min(i), hi.max(i))
         });
         let span = Span { lo: lo as usize, hi: hi as usize + 2 };
@@ -289,12 +293,9 @@ const BLOCK: usize = 128;
 /// 16.8 MP).
 #[inline(always)]
 fn corners(lower: &mut [u32; BLOCK], tz: &mut [f32; BLOCK], zs: &[f32], offsets: &[u32], gz_len: usize) {
-    let last = gz_len.saturating_sub(2) as i32;
     for ((b, t), (&z, &offset)) in lower.iter_mut().zip(tz.iter_mut()).zip(zs.iter().zip(offsets)) {
-        let c = z.max(0.0);
-        let i = (c as i32).min(last);
-        *t = (c - i as f32).clamp(0.0, 1.0);
-        *b = offset + i as u32;
+        let (i, w) = cell(z, gz_len);
+        (*b, *t) = (offset + i, w);
     }
 }
 
