@@ -62,6 +62,12 @@ fn cell(coord: f32, len: usize) -> (u32, f32) {
     (i as u32, (c - i as f32).clamp(0.0, 1.0))
 }
 
+/// The grid's `ln I` of a luminance ([`fastmath::ln`]; values are > 0, the floor only keeps a 0 finite).
+#[inline(always)]
+fn ln(v: f32) -> f32 {
+    fastmath::ln(v.max(f32::MIN_POSITIVE))
+}
+
 struct Layout {
     gw: usize,
     gh: usize,
@@ -80,7 +86,6 @@ impl AdaptationFilter for BilateralGrid {
         let values = luminance.values();
         let (lo, hi) = schedule::bounds(values);
         let hi = hi.max(f32::MIN_POSITIVE);
-        let ln = |v: f32| fastmath::ln(v.max(f32::MIN_POSITIVE));
         let (z_min, z_max) = (ln(lo), ln(hi).max(ln(lo)));
 
         let cell_z = kernel.sigma_g_relative / self.range_samples_per_sigma;
@@ -267,7 +272,7 @@ fn occupancy(values: &[f32], z_min: f32, p: &Placement, l: &Layout) -> Occupancy
             // does not vectorize (2.7x slower).
             let (z_min, cell_z) = (z_min, l.cell_z);
             for (z, &v) in z_row.iter_mut().zip(&values[y * w..]) {
-                *z = (fastmath::ln(v.max(f32::MIN_POSITIVE)) - z_min) / cell_z;
+                *z = (ln(v) - z_min) / cell_z;
             }
             row_spans(used, &p.column_groups, z_row, l);
         },
