@@ -256,8 +256,8 @@ fn sanitize(pixels: &mut [[f32; 3]]) -> Sanitized {
     let (mut s, max_finite) = pixels
         .par_chunks_mut(PIXELS_PER_TASK)
         .map(|chunk| {
-            // Without branches, so the compiler vectorizes it (the branchy loop took 2.5% of a 16.8 MP `map`); the
-            // counts fit u32 (PIXELS_PER_TASK * 3 samples).
+            // Without branches, so the compiler vectorizes it (the branchy loop took 3.2% of a 16.8 MP `map`'s CPU,
+            // this one 2.3%); the counts fit u32 (PIXELS_PER_TASK * 3 samples).
             let (mut nan, mut negative, mut infinite, mut max) = (0u32, 0u32, 0u32, 0.0f32);
             for v in chunk.iter_mut().flatten() {
                 let x = *v;

@@ -16,7 +16,7 @@ const CHUNK: usize = 1 << 14;
 
 /// The least and the greatest of `values` in parallel, NaN ignored (`(f32::MAX, f32::MIN)` when there is none).
 /// Each task keeps eight running bounds, which the compiler turns into vector minima and maxima (an element-by-element
-/// parallel fold did not vectorize: 3% of a 16.8 MP `map`).
+/// parallel fold does not vectorize).
 pub fn bounds(values: &[f32]) -> (f32, f32) {
     const LANES: usize = 8;
     let merge = |(a, b): (f32, f32), (c, d): (f32, f32)| (a.min(c), b.max(d));

@@ -85,7 +85,6 @@ impl AdaptationFilter for BilateralGrid {
         let (w, h) = (luminance.width(), luminance.height());
         let values = luminance.values();
         let (lo, hi) = schedule::bounds(values);
-        let hi = hi.max(f32::MIN_POSITIVE);
         let (z_min, z_max) = (ln(lo), ln(hi).max(ln(lo)));
 
         let cell_z = kernel.sigma_g_relative / self.range_samples_per_sigma;
