@@ -124,11 +124,11 @@ pub struct SequenceArgs {
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Frames per second: frame i is seen at i / fps seconds.
-    #[arg(long, value_parser = positive, default_value = "24")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, default_value = "24")]
     pub fps: f64,
     /// What the eye was adapted to before the first frame: an HDR file or a luminance in cd/m² (default: the first
     /// frame itself).
-    #[arg(long, value_name = "FILE|CD_M2", value_parser = before)]
+    #[arg(long, value_name = "FILE|CD_M2", value_parser = before, allow_negative_numbers = true)]
     pub start_adapted_to: Option<Before>,
     /// How long the eye had been adapted to --start-adapted-to (sets the energy E of Eq. 16).
     #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "5m")]
@@ -155,7 +155,7 @@ pub const X264_PRESETS: [&str; 10] =
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     /// What the eye saw before the change: an HDR file or a luminance in cd/m² (e.g. 1000 for daylight).
-    #[arg(long, value_name = "FILE|CD_M2", value_parser = before)]
+    #[arg(long, value_name = "FILE|CD_M2", value_parser = before, allow_negative_numbers = true)]
     pub before: Before,
     /// How long the eye saw it.
     #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "5m")]
@@ -164,10 +164,10 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE")]
     pub scene: PathBuf,
     /// Calibration of the scene.
-    #[arg(long, value_name = "F", conflicts_with = "scene_luminance")]
+    #[arg(long, value_name = "F", conflicts_with = "scene_luminance", allow_negative_numbers = true)]
     pub scale: Option<f32>,
     /// Scale the scene so that its log-average luminance is L cd/m².
-    #[arg(long, value_name = "L")]
+    #[arg(long, value_name = "L", allow_negative_numbers = true)]
     pub scene_luminance: Option<f32>,
     /// Times after the change to render.
     #[arg(long, value_name = "LIST", value_parser = times, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
@@ -185,10 +185,10 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "40m")]
     pub duration: f64,
     /// Scene seconds per video second.
-    #[arg(long, value_parser = positive, default_value = "60")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, default_value = "60")]
     pub speedup: f64,
     /// Frames per second of the time-lapse.
-    #[arg(long, value_parser = positive, default_value = "30")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, default_value = "30")]
     pub fps: f64,
     /// Time course of adaptation.
     #[arg(long, value_enum, default_value_t = TimeCourseArg::Paper)]
@@ -214,7 +214,7 @@ pub struct ValidateArgs {
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
     /// Display adaptation level L_da, cd/m² (the JND is 1% of it).
-    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_ADAPTATION)]
+    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_ADAPTATION, allow_negative_numbers = true)]
     pub display_adaptation: f32,
 }
 
@@ -225,10 +225,10 @@ pub struct InputArgs {
     #[arg(required = true, value_name = "IN")]
     pub inputs: Vec<PathBuf>,
     /// cd/m² per unit of the file (overrides file metadata).
-    #[arg(long, value_name = "F", conflicts_with = "scene_luminance")]
+    #[arg(long, value_name = "F", conflicts_with = "scene_luminance", allow_negative_numbers = true)]
     pub scale: Option<f32>,
     /// Scale so that the scene's log-average luminance is L cd/m² (overrides file metadata).
-    #[arg(long, value_name = "L")]
+    #[arg(long, value_name = "L", allow_negative_numbers = true)]
     pub scene_luminance: Option<f32>,
     /// OpenEXR: the part to read, by name (default: the first part with RGB or Y channels).
     #[arg(long, value_name = "NAME")]
@@ -237,9 +237,10 @@ pub struct InputArgs {
     /// attribute; default: the default view, the first of `multiView`, or the view of the part read).
     #[arg(long, value_name = "NAME")]
     pub view: Option<String>,
-    /// OpenEXR: cover the display window (outside the data window is black) or the data window only.
-    #[arg(long, value_enum, default_value_t = CropArg::Display)]
-    pub crop: CropArg,
+    /// OpenEXR: cover the display window (outside the data window is black) or the data window only [default:
+    /// display; `info`'s statistics cover the data window unless `--crop display` is given].
+    #[arg(long, value_enum)]
+    pub crop: Option<CropArg>,
     /// Largest image accepted, in samples (width x height x channels), checked against the header before anything
     /// is allocated.
     #[arg(long, value_name = "N", default_value_t = eyeadapt_io::DEFAULT_MAX_SAMPLES)]
@@ -255,9 +256,16 @@ impl InputArgs {
             scene_luminance,
             part: None,
             view: None,
-            crop: CropArg::Display,
+            crop: None,
             max_pixels: eyeadapt_io::DEFAULT_MAX_SAMPLES,
         }
+    }
+
+    /// The user's calibration, checked as the library checks it: a usage error before any file is read.
+    pub fn checked_calibration(&self) -> Result<UserCalibration, crate::map::Usage> {
+        let c = self.calibration();
+        c.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
+        Ok(c)
     }
 
     /// The user's calibration.
@@ -275,8 +283,8 @@ impl InputArgs {
             part: self.part.clone(),
             view: self.view.clone(),
             crop: match self.crop {
-                CropArg::Display => eyeadapt_io::Crop::Display,
-                CropArg::Data => eyeadapt_io::Crop::Data,
+                None | Some(CropArg::Display) => eyeadapt_io::Crop::Display,
+                Some(CropArg::Data) => eyeadapt_io::Crop::Data,
             },
             limits: eyeadapt_io::Limits { max_samples: self.max_pixels },
         }
@@ -342,26 +350,26 @@ impl FormatArg {
 #[derive(Args, Debug, Clone)]
 pub struct ModelArgs {
     /// Spatial sigma of the bilateral filter as a fraction of the larger image side (Eq. 8).
-    #[arg(long, value_name = "F", default_value_t = SIGMA_S_RELATIVE, conflicts_with = "sigma_s_px")]
+    #[arg(long, value_name = "F", default_value_t = SIGMA_S_RELATIVE, conflicts_with = "sigma_s_px", allow_negative_numbers = true)]
     pub sigma_s: f32,
     /// Spatial sigma of the bilateral filter in pixels (instead of --sigma-s).
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", allow_negative_numbers = true)]
     pub sigma_s_px: Option<f32>,
     /// Range sigma of the bilateral filter relative to the centre luminance, sigma_g = F * I_s (Eq. 10); at least
     /// 0.001.
-    #[arg(long, value_name = "F", default_value_t = SIGMA_G_RELATIVE)]
+    #[arg(long, value_name = "F", default_value_t = SIGMA_G_RELATIVE, allow_negative_numbers = true)]
     pub sigma_g: f32,
     /// Adaptation level of the display's viewer L_da, cd/m² (Eq. 12-13; the paper: 30-50).
-    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_ADAPTATION)]
+    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_ADAPTATION, allow_negative_numbers = true)]
     pub display_adaptation: f32,
     /// Peak luminance of the display, cd/m² (SDR output divides by it).
-    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_PEAK)]
+    #[arg(long, value_name = "CD_M2", default_value_t = DEFAULT_PEAK, allow_negative_numbers = true)]
     pub display_peak: f32,
     /// What SDR output does above the display peak.
     #[arg(long, value_enum, default_value_t = HighlightsArg::Shoulder)]
     pub highlights: HighlightsArg,
     /// Knee of the highlight shoulder, as a fraction of the display peak.
-    #[arg(long, value_name = "F", default_value_t = DEFAULT_KNEE)]
+    #[arg(long, value_name = "F", default_value_t = DEFAULT_KNEE, allow_negative_numbers = true)]
     pub knee: f32,
     /// How the local adaptation (bilateral filter) is computed.
     #[arg(long, value_enum, default_value_t = FilterArg::Fast)]
@@ -409,7 +417,7 @@ pub struct MapArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Output file (one input only); the type follows the extension: .png .jpg .tif/.tiff .exr.
-    #[arg(short, long, value_name = "OUT", conflicts_with = "out_dir", required_unless_present = "out_dir")]
+    #[arg(short, long, value_name = "OUT", conflicts_with = "out_dir")]
     pub output: Option<PathBuf>,
     /// Output folder for a batch: each input becomes `DIR/NAME.FORMAT`.
     #[arg(long, value_name = "DIR")]
@@ -417,12 +425,12 @@ pub struct MapArgs {
     /// Output type with --out-dir.
     #[arg(long, value_enum, default_value_t = FormatArg::Png)]
     pub format: FormatArg,
-    /// Bits per channel of PNG output.
-    #[arg(long, value_parser = ["8", "16"], default_value = "8")]
-    pub depth: String,
-    /// JPEG quality, 1-100.
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100), default_value_t = 90)]
-    pub quality: u8,
+    /// Bits per channel of PNG output (default 8; TIFF output is 16-bit, JPEG 8-bit).
+    #[arg(long, value_parser = ["8", "16"])]
+    pub depth: Option<String>,
+    /// JPEG quality, 1-100 (default 90; JPEG output only).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub quality: Option<u8>,
     /// Also write the adaptation maps I_A of cones and rods and the mesopic factor (f32 EXR, cd/m²); one input only.
     #[arg(long, value_name = "FILE")]
     pub save_adaptation: Option<PathBuf>,

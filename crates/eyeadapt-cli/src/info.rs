@@ -1,6 +1,7 @@
 //! `eyeadapt info`: what a file holds and how the model will see it.
 
-use crate::args::InfoArgs;
+use crate::args::InputArgs;
+use crate::args::{CropArg, InfoArgs};
 use crate::scene;
 use eyeadapt_model::colour;
 use eyeadapt_model::mesopic::{LOG_MESOPIC_WIDTH, LOG_SCOTOPIC_LIMIT};
@@ -33,10 +34,15 @@ struct Report {
     fraction_mesopic: f32,
     fraction_photopic: f32,
     replaced_samples: usize,
+    /// OpenEXR: the window the statistics cover, `data` or `display`.
+    statistics_window: &'static str,
 }
 
 fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
-    let s = scene::load(path, &args.input)?;
+    // Statistics of the pixels the file holds: the data window, unless the display window is asked for (its
+    // padding is black, not a scene).
+    let input = InputArgs { crop: Some(args.input.crop.unwrap_or(CropArg::Data)), ..args.input.clone() };
+    let s = scene::load(path, &input)?;
     let mut y: Vec<f32> = s.frame.pixels().iter().map(|&p| colour::photopic(p).max(0.0)).collect();
     y.sort_unstable_by(f32::total_cmp);
     let n = y.len();
@@ -77,6 +83,10 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
         fraction_mesopic: frac(&|v| v > lo && v < hi),
         fraction_photopic: frac(&|v| v >= hi),
         replaced_samples: info.sanitized.total(),
+        statistics_window: match input.crop {
+            Some(CropArg::Display) => "display",
+            _ => "data",
+        },
     })
 }
 
@@ -97,6 +107,7 @@ fn text(r: &Report) -> String {
     }
     if let (Some(d), Some(w)) = (r.data_window, r.display_window) {
         lines.push(format!("  windows      data {d:?}, display {w:?} (x, y, w, h)"));
+        lines.push(format!("  statistics   over the {} window", r.statistics_window));
     }
     lines.push(format!("  primaries    {}", r.primaries));
     lines.push(format!("  calibration  {} = {} cd/m² per unit", r.calibration, r.scale_cd_m2_per_unit));
@@ -117,16 +128,18 @@ fn text(r: &Report) -> String {
     lines.join("\n") + "\n"
 }
 
-/// Run `info`; returns the number of files that failed.
-pub fn run(args: &InfoArgs) -> usize {
+/// Run `info`; returns the number of files that failed, or a usage error.
+pub fn run(args: &InfoArgs) -> anyhow::Result<usize> {
+    args.input.checked_calibration()?;
     let mut reports = Vec::new();
-    let mut failed = 0;
+    let mut failed: Vec<&Path> = Vec::new();
     for path in &args.input.inputs {
         match report(path, args) {
             Ok(r) if args.json => reports.push(r),
             Ok(r) => crate::stdout::print(&text(&r)),
+            Err(e) if crate::map::is_usage(&e) => return Err(e),
             Err(e) => {
-                failed += 1;
+                failed.push(path);
                 eprintln!("error: {e:#}");
             }
         }
@@ -134,5 +147,9 @@ pub fn run(args: &InfoArgs) -> usize {
     if args.json {
         crate::stdout::print(&(serde_json::to_string_pretty(&reports).expect("plain data serializes") + "\n"));
     }
-    failed
+    let n = args.input.inputs.len();
+    if n > 1 && !failed.is_empty() {
+        eprintln!("{} of {n} files described{}", n - failed.len(), crate::map::failures(&failed));
+    }
+    Ok(failed.len())
 }

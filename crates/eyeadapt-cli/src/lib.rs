@@ -61,7 +61,10 @@ pub fn run(cli: &Cli) -> ExitCode {
             Ok(n) => n,
             Err(e) => return failure(&e),
         },
-        args::Command::Info(a) => info::run(a),
+        args::Command::Info(a) => match info::run(a) {
+            Ok(n) => n,
+            Err(e) => return failure(&e),
+        },
         args::Command::Sequence(a) => {
             return report(
                 sequence::run(a, cli.overwrite).map(|n| format!("wrote {n} frames to {}", a.output.display())),
@@ -100,5 +103,5 @@ fn failure(e: &anyhow::Error) -> ExitCode {
         return ExitCode::from(interrupt::EXIT_CODE);
     }
     eprintln!("error: {e:#}");
-    ExitCode::from(if e.is::<map::Usage>() { 2 } else { 1 })
+    ExitCode::from(if map::is_usage(e) { 2 } else { 1 })
 }

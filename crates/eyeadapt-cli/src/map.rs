@@ -58,10 +58,51 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Whether an error is the user's to fix in the command line (exit 2): a part or view the file does not have.
+pub fn is_usage(e: &anyhow::Error) -> bool {
+    e.is::<Usage>()
+        || e.chain().any(|c| {
+            c.downcast_ref::<eyeadapt_io::Error>()
+                .is_some_and(|io| matches!(io.kind, eyeadapt_io::ErrorKind::NoSuchSelection(_)))
+        })
+}
+
+/// Refuse options that the output type would ignore: `--depth` is for PNG, `--quality` for JPEG.
+pub fn check_format_options(
+    output: &Path,
+    format: OutputFormat,
+    depth: Option<&str>,
+    quality: Option<u8>,
+) -> std::result::Result<(), Usage> {
+    use eyeadapt_io::SdrFormat;
+    let png = matches!(format, OutputFormat::Sdr(SdrFormat::Png8 | SdrFormat::Png16));
+    let jpeg = matches!(format, OutputFormat::Sdr(SdrFormat::Jpeg(_)));
+    if depth.is_some() && !png {
+        return Err(Usage(format!(
+            "{}: --depth is for PNG output (TIFF is written 16-bit, JPEG 8-bit, EXR half float)",
+            output.display()
+        )));
+    }
+    if quality.is_some() && !jpeg {
+        return Err(Usage(format!("{}: --quality is for JPEG output", output.display())));
+    }
+    Ok(())
+}
+
 /// Work out every output path and check them all before anything is written.
 fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
     let inputs = &args.input.inputs;
-    let depth16 = args.depth == "16";
+    if let Some(dir) = inputs.iter().find(|i| i.is_dir()) {
+        return Err(Usage(format!(
+            "{}: a folder; map takes files (e.g. '{}/*.exr' with --out-dir OUT); for the frames of a sequence, \
+             use 'eyeadapt sequence {} -o OUT'",
+            dir.display(),
+            dir.display(),
+            dir.display()
+        )));
+    }
+    let depth16 = args.depth.as_deref() == Some("16");
+    let quality = args.quality.unwrap_or(DEFAULT_QUALITY);
     let outputs: Vec<PathBuf> = match (&args.output, &args.out_dir) {
         (Some(o), _) if inputs.len() == 1 => vec![o.clone()],
         (Some(_), _) => return Err(Usage("-o takes one input; use --out-dir for several".into())),
@@ -81,7 +122,7 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
                 })
                 .collect()
         }
-        (None, None) => return Err(Usage("give -o OUT or --out-dir DIR".into())),
+        (None, None) => return Err(Usage("give -o OUT (one input) or --out-dir DIR (any number of inputs)".into())),
     };
     if args.save_adaptation.is_some() && inputs.len() > 1 {
         return Err(Usage("--save-adaptation takes one input".into()));
@@ -89,8 +130,9 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
     let mut jobs = Vec::new();
     for (input, output) in inputs.iter().zip(outputs) {
         let (_, png16) = args.format.extension();
-        let format = OutputFormat::from_path(&output, depth16 || (args.out_dir.is_some() && png16), args.quality)
+        let format = OutputFormat::from_path(&output, depth16 || (args.out_dir.is_some() && png16), quality)
             .ok_or_else(|| Usage(format!("{}: unknown output type (use .png .jpg .tif .exr)", output.display())))?;
+        check_format_options(&output, format, args.depth.as_deref(), args.quality)?;
         if let Some(clash) = inputs.iter().find(|i| same_file(i, &output)) {
             return Err(Usage(format!("{}: output would overwrite the input {}", output.display(), clash.display())));
         }
@@ -139,7 +181,8 @@ fn map_one(
     if let Some(path) = &args.save_adaptation {
         let mes: Vec<f32> = adaptation.cone.values().iter().map(|&v| mesopic_factor(v)).collect();
         let mes = Plane::new(w, h, mes).expect("same size");
-        let planes = [("I_A_cone", &adaptation.cone), ("I_A_rod", &adaptation.rod), ("mesopic", &mes)];
+        let [cone, rod, mesopic] = eyeadapt_io::exr::ADAPTATION_CHANNELS;
+        let planes = [(cone, &adaptation.cone), (rod, &adaptation.rod), (mesopic, &mes)];
         eyeadapt_io::write_planes(path, &planes)?;
     }
     if verbose > 0 {
@@ -176,9 +219,13 @@ fn ms(d: std::time::Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
+/// JPEG quality when `--quality` is not given.
+pub const DEFAULT_QUALITY: u8 = 90;
+
 /// Run `map`; returns the number of files that failed, or a usage error.
 pub fn run(args: &MapArgs, verbose: u8, overwrite: bool) -> Result<usize> {
     let jobs = plan(args)?;
+    args.input.checked_calibration()?;
     refuse_existing(jobs.iter().map(|j| j.output.as_path()).chain(args.save_adaptation.as_deref()), overwrite)?;
     let op = args.model.operator();
     if let Err(e) = op.validate() {
@@ -195,19 +242,35 @@ pub fn run(args: &MapArgs, verbose: u8, overwrite: bool) -> Result<usize> {
     } else {
         ProgressBar::hidden()
     };
-    let mut failed = 0;
+    let mut failed: Vec<&Path> = Vec::new();
     for (done, job) in jobs.iter().enumerate() {
         if crate::interrupt::requested() {
             bar.finish_and_clear();
-            let msg = format!("{} of {} files written ({} failed)", done - failed, jobs.len(), failed);
+            let msg = format!("{} of {} files written{}", done - failed.len(), jobs.len(), failures(&failed));
             return Err(crate::interrupt::Interrupted(msg).into());
         }
         if let Err(e) = map_one(job, args, &op, filter.as_ref(), verbose, &bar) {
-            failed += 1;
+            if is_usage(&e) {
+                bar.finish_and_clear();
+                return Err(e);
+            }
+            failed.push(&job.input);
             bar.suspend(|| eprintln!("error: {e:#}"));
         }
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(failed)
+    if jobs.len() > 1 && !failed.is_empty() {
+        eprintln!("{} of {} files written{}", jobs.len() - failed.len(), jobs.len(), failures(&failed));
+    }
+    Ok(failed.len())
+}
+
+/// "; 2 failed: a.exr, b.hdr" (empty when none failed).
+pub fn failures(failed: &[&Path]) -> String {
+    if failed.is_empty() {
+        return String::new();
+    }
+    let names: Vec<String> = failed.iter().map(|p| p.display().to_string()).collect();
+    format!("; {} failed: {}", failed.len(), names.join(", "))
 }

@@ -26,3 +26,21 @@ pub fn load(path: &Path, input: &InputArgs) -> Result<Scene> {
     calibration::to_luminance(&mut frame, calibration.scale);
     Ok(Scene { info: image.info, calibration, frame })
 }
+
+/// Read `path`, what the eye saw before a change of light, with `input`'s reading options but calibrated by the
+/// file's own metadata: the user's `--scale`/`--scene-luminance` calibrate the scene, not what came before it, so
+/// that a change of light between the two stays in the result. It must have `size`, the scene's.
+pub fn load_before(path: &Path, input: &InputArgs, size: (usize, usize)) -> Result<Scene> {
+    let own = InputArgs { inputs: vec![path.to_owned()], scale: None, scene_luminance: None, ..input.clone() };
+    let before = load(path, &own)?;
+    let (w, h) = (before.frame.width(), before.frame.height());
+    if (w, h) != size {
+        anyhow::bail!(
+            "{}: what the eye saw before must have the scene's size ({}x{}), not {w}x{h}",
+            path.display(),
+            size.0,
+            size.1
+        );
+    }
+    Ok(before)
+}

@@ -15,6 +15,7 @@ use std::sync::mpsc::sync_channel;
 
 /// Run `sequence`; returns the number of frames written.
 pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
+    args.input.checked_calibration()?;
     let files = expand(&args.input.inputs)?;
     let op = args.model.operator();
     op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
@@ -39,7 +40,8 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
     match &args.start_adapted_to {
         Some(Before::Luminance(l)) => adapter.pre_adapt(PreAdaptation::Luminance(*l), args.pre_adaptation_time, 0.0)?,
         Some(Before::File(path)) => {
-            let before = scene::load(path, &args.input)?;
+            let size = (first.frame.width(), first.frame.height());
+            let before = scene::load_before(path, &args.input, size)?;
             adapter.pre_adapt(PreAdaptation::Scene(&before.frame), args.pre_adaptation_time, 0.0)?;
         }
         None => {}

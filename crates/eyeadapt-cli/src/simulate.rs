@@ -33,6 +33,7 @@ fn adapter<'f>(
 pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
     let op = args.model.operator();
     op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
+    scene_input(args).checked_calibration()?;
     let mut times = args.at.0.clone();
     times.sort_by(f64::total_cmp);
     times.dedup();
@@ -46,17 +47,8 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
     let scene = scene::load(&args.scene, &scene_input(args))?;
     let before = match &args.before {
         Before::File(p) => {
-            let none = InputArgs::single(p, None, None);
-            let b = scene::load(p, &none)?;
-            if (b.frame.width(), b.frame.height()) != (scene.frame.width(), scene.frame.height()) {
-                bail!(
-                    "{}: the before image must have the scene's size ({}x{})",
-                    p.display(),
-                    scene.frame.width(),
-                    scene.frame.height()
-                );
-            }
-            Some(b.frame)
+            let size = (scene.frame.width(), scene.frame.height());
+            Some(scene::load_before(p, &InputArgs::single(p, None, None), size)?.frame)
         }
         Before::Luminance(_) => None,
     };

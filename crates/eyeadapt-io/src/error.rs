@@ -11,6 +11,12 @@ pub enum ErrorKind {
     /// A valid file that uses a feature this version cannot read or write.
     #[error("not supported yet: {0}")]
     Unsupported(String),
+    /// An image that is not HDR (PNG, JPEG, ...): display values, not scene luminance.
+    #[error("not an HDR file: {0}")]
+    NotHdr(String),
+    /// The part or view asked for is not in the file (the message lists those that are).
+    #[error("{0}")]
+    NoSuchSelection(String),
     /// The image is larger than the limit.
     #[error("too large: {0}")]
     TooLarge(String),

@@ -53,6 +53,8 @@ pub struct Exr {
     pub chromaticities: Option<Chromaticities>,
     /// The `chromaticities` attribute names the CIE XYZ primaries: the pixels are X, Y, Z.
     pub xyz: bool,
+    /// The `chromaticities` attribute was there but unusable (e.g. all zeros), so it was ignored.
+    pub chromaticities_ignored: bool,
     /// `whiteLuminance` attribute (cd/m² of RGB 1,1,1).
     pub white_luminance: Option<f32>,
     /// Compression of the part read.
@@ -133,7 +135,16 @@ fn pick_channels(names: &[String]) -> Option<Pick> {
     };
     luminance("")
         .or_else(|| names.iter().find_map(|c| c.strip_suffix(".Y").and_then(|prefix| luminance(&format!("{prefix}.")))))
+        // An adaptation map that `eyeadapt map --save-adaptation` wrote: the cones' adaptation luminance, read as grey.
+        .or_else(|| has(ADAPTATION_CONE_CHANNEL).then(|| Pick::Grey(ADAPTATION_CONE_CHANNEL.into())))
 }
+
+/// The channels of an adaptation map (`eyeadapt map --save-adaptation`): `I_A` of cones and of rods (Eq. 8-10,
+/// cd/m²) and the mesopic factor (Eq. 11). A file with them and no colour is read as the cones' `I_A` in grey.
+pub const ADAPTATION_CHANNELS: [&str; 3] = [ADAPTATION_CONE_CHANNEL, "I_A_rod", "mesopic"];
+
+/// The cones' adaptation luminance in an adaptation map.
+const ADAPTATION_CONE_CHANNEL: &str = "I_A_cone";
 
 /// The view a channel belongs to, by OpenEXR's rule (`viewFromChannelName`, `ImfMultiView.cpp`): a name without a
 /// period belongs to the default view (the first); otherwise its next-to-last component names the view if it is
@@ -220,6 +231,16 @@ fn all_views(meta: &MetaData) -> Vec<String> {
     out
 }
 
+/// The parts for a message: their names, an unnamed part as `#INDEX (unnamed)`.
+fn part_list(parts: &[String]) -> String {
+    let named: Vec<String> = parts
+        .iter()
+        .enumerate()
+        .map(|(i, n)| if n.is_empty() { format!("#{i} (unnamed)") } else { format!("'{n}'") })
+        .collect();
+    named.join(", ")
+}
+
 /// The part to read and its channels: `part` by name, else for `view` the first part that holds it, else the first
 /// part with RGB, Y or luminance/chroma channels that is not deep.
 fn choose(
@@ -232,7 +253,7 @@ fn choose(
     let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
     if let Some(v) = view {
         if !views.iter().any(|x| x == v) {
-            return Err(invalid(format!("no view named '{v}' (views: {})", list(&views))));
+            return Err(ErrorKind::NoSuchSelection(format!("no view named '{v}' (views: {})", list(&views))));
         }
     }
     let deep = |i: usize| match parts[i].as_str() {
@@ -246,7 +267,7 @@ fn choose(
         let i = parts
             .iter()
             .position(|n| n == p)
-            .ok_or_else(|| invalid(format!("no part named '{p}' (parts: {})", parts.join(", "))))?;
+            .ok_or_else(|| ErrorKind::NoSuchSelection(format!("no part named '{p}' (parts: {})", part_list(parts))))?;
         let h = &meta.headers[i];
         if let Some(v) = view.filter(|v| !holds_view(h, v)) {
             return Err(invalid(format!("part '{p}' does not hold view '{v}'")));
@@ -367,6 +388,7 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
         pixels,
         chromaticities: chromaticities.filter(|c| !xyz && c.is_valid()),
         xyz,
+        chromaticities_ignored: chromaticities.is_some_and(|c| !xyz && !c.is_valid()),
         white_luminance: header.own_attributes.white_luminance,
         compression: header.compression.to_string(),
         tiled: matches!(header.blocks, BlockDescription::Tiles(_)),

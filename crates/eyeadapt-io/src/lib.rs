@@ -112,6 +112,20 @@ enum Kind {
     Pfm,
 }
 
+/// The name of an SDR (display-referred) image format by its magic bytes, for a clear refusal.
+fn sdr_format(head: &[u8]) -> Option<&'static str> {
+    let magic: [(&[u8], &str); 7] = [
+        (b"\x89PNG", "PNG"),
+        (b"\xff\xd8\xff", "JPEG"),
+        (b"II*\0", "TIFF"),
+        (b"MM\0*", "TIFF"),
+        (b"GIF8", "GIF"),
+        (b"BM", "BMP"),
+        (b"RIFF", "WebP"),
+    ];
+    magic.iter().find(|(m, _)| head.starts_with(m)).map(|(_, name)| *name)
+}
+
 fn sniff(head: &[u8]) -> Option<Kind> {
     if head.starts_with(b"#?") {
         Some(Kind::Rgbe)
@@ -136,8 +150,23 @@ pub fn read(path: &Path, options: &ReadOptions) -> Result<HdrImage> {
             return Err(err(error::invalid("empty or tiny file")));
         }
     }
-    let kind =
-        sniff(&head).ok_or_else(|| err(error::invalid("not a Radiance RGBE, OpenEXR or PFM file (unknown magic)")))?;
+    let kind = sniff(&head).ok_or_else(|| {
+        err(match sdr_format(&head) {
+            Some(name) => ErrorKind::NotHdr(format!(
+                "a {name} image, which holds display values, not scene luminance: eyeadapt needs an HDR file \
+                 (Radiance .hdr, OpenEXR .exr, PFM)"
+            )),
+            None => error::invalid("not a Radiance RGBE, OpenEXR or PFM file (unknown magic)"),
+        })
+    })?;
+    if !matches!(kind, Kind::Exr) {
+        let asked = [("--part", &options.part), ("--view", &options.view)];
+        if let Some((flag, _)) = asked.iter().find(|(_, v)| v.is_some()) {
+            return Err(err(ErrorKind::NoSuchSelection(format!(
+                "{flag} is for OpenEXR files; this file has one image"
+            ))));
+        }
+    }
     // A decoder bug must become an error about this file, not a crash of a whole batch.
     let decoded = std::panic::catch_unwind(|| decode(path, kind, options))
         .unwrap_or_else(|_| Err(error::invalid("the decoder failed on this file (internal error)")));
@@ -233,7 +262,7 @@ fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result
                 height: e.height,
                 pixels: e.pixels,
                 primaries: e.chromaticities,
-                primaries_note: "",
+                primaries_note: if e.chromaticities_ignored { "invalid chromaticities attribute ignored" } else { "" },
                 xyz: e.xyz.then_some("OpenEXR chromaticities"),
                 info,
             }
@@ -292,9 +321,11 @@ fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
         (m, format!("CIE XYZ ({said})"))
     } else {
         match raw.primaries {
-            Some(c) => (c.to_working_space(), "file".to_string()),
-            None if raw.primaries_note.is_empty() => (None, "default Rec. 709".to_string()),
-            None => (None, format!("default Rec. 709 ({})", raw.primaries_note)),
+            Some(c) => (c.to_working_space(), format!("{} (from the file)", c.describe())),
+            None if raw.primaries_note.is_empty() => {
+                (None, "Rec. 709 / sRGB (default: the file names none)".to_string())
+            }
+            None => (None, format!("Rec. 709 / sRGB (default: {})", raw.primaries_note)),
         }
     };
     if let Some(m) = matrix {

@@ -65,8 +65,18 @@ impl Course {
         course.interpolate(self.sigma_in, self.sigma_fin, ln_ratio, f)
     }
 
-    /// Take the frame's target `sigma` at time `t`; returns `sigma_t`.
-    fn update(&mut self, target: f32, t: f64, system: System, receptor: &Receptor, course: TimeCourse) -> f32 {
+    /// Take the frame's target `sigma` at time `t`; returns `sigma_t`. A new course starts at `change` (`<= t`):
+    /// the frame's time, or the time the light changed when that is known (the end of a pre-adaptation), so that
+    /// the frame at `t` shows `t - change` seconds of adaptation.
+    fn update(
+        &mut self,
+        target: f32,
+        t: f64,
+        change: f64,
+        system: System,
+        receptor: &Receptor,
+        course: TimeCourse,
+    ) -> f32 {
         let now = self.sigma_at(t, system, course);
         if now == self.sigma_fin {
             self.sigma_in = now; // the course has ended: later frames skip the time-course arithmetic
@@ -79,18 +89,24 @@ impl Course {
             self.sigma_fin = target;
             return self.sigma_at(t, system, course);
         }
+        // The new course starts from `sigma_t` at the change, so `sigma_t` never jumps.
+        let at_change = if change < t { self.sigma_at(change, system, course) } else { now };
         // Eq. (16): E = I * t_pre, the pixel's adaptation luminance times the time it has spent on its course.
-        let t_pre = (t - f64::from(self.start)).max(0.0);
-        let energy = (f64::from(receptor.adaptation_luminance(now)) * t_pre).min(MAX_ENERGY);
+        let t_pre = (change - f64::from(self.start)).max(0.0);
+        let energy = (f64::from(receptor.adaptation_luminance(at_change)) * t_pre).min(MAX_ENERGY);
         *self = Self {
-            sigma_in: now,
+            sigma_in: at_change,
             sigma_fin: target,
             anchor: target,
-            start: t as f32,
+            start: change as f32,
             energy: energy as f32,
-            direction: if target < now { Direction::Dark } else { Direction::Light },
+            direction: if target < at_change { Direction::Dark } else { Direction::Light },
         };
-        now
+        if change < t {
+            self.sigma_at(t, system, course)
+        } else {
+            at_change
+        }
     }
 }
 
@@ -127,6 +143,8 @@ pub struct Adapter<'f> {
     course: TimeCourse,
     state: Option<State>,
     pending: Option<([f32; 2], f64)>,
+    /// When the light changed, if known: the end of the pre-adaptation, until the first frame has been seen.
+    change: Option<f64>,
 }
 
 impl<'f> Adapter<'f> {
@@ -137,10 +155,11 @@ impl<'f> Adapter<'f> {
         course: TimeCourse,
     ) -> Result<Self, ModelError> {
         operator.validate()?;
-        Ok(Self { operator, filter, course, state: None, pending: None })
+        Ok(Self { operator, filter, course, state: None, pending: None, change: None })
     }
 
-    /// Adapt to `before` for `duration` seconds ending at time `t0`; the next frame (at `t >= t0`) starts the course.
+    /// Adapt to `before` for `duration` seconds ending at time `t0`, when the light changes: the next frame, at
+    /// `t >= t0`, shows the eye `t - t0` seconds after the change (a frame at `t < t0` is seen at `t0`).
     pub fn pre_adapt(&mut self, before: PreAdaptation<'_>, duration: f64, t0: f64) -> Result<(), ModelError> {
         if !(duration.is_finite() && duration >= 0.0) {
             return Err(ModelError::InvalidParameter {
@@ -149,6 +168,14 @@ impl<'f> Adapter<'f> {
                 why: "must be >= 0 s",
             });
         }
+        if !t0.is_finite() {
+            return Err(ModelError::InvalidParameter {
+                name: "time of the change",
+                value: t0 as f32,
+                why: "must be finite",
+            });
+        }
+        self.change = Some(t0);
         let since = t0 - duration;
         match before {
             PreAdaptation::Scene(scene) => {
@@ -212,14 +239,21 @@ impl<'f> Adapter<'f> {
     /// for every frame of a sequence, one frame less of fresh pages to fault in.
     pub fn process_owned(&mut self, scene: Frame, t: f64) -> Result<Mapped, ModelError> {
         let (w, h) = (scene.width(), scene.height());
-        let maps = self.adaptation(&scene);
-        let mut state = match (self.state.take(), self.pending.take()) {
-            (Some(s), _) if (s.width, s.height) != (w, h) => {
+        if let Some(s) = &self.state {
+            if (s.width, s.height) != (w, h) {
+                // Checked before anything is taken: a rejected frame leaves the state as it was.
                 return Err(ModelError::InvalidFrame(format!(
                     "frame size changed from {}x{} to {w}x{h}",
                     s.width, s.height
-                )))
+                )));
             }
+        }
+        if !t.is_finite() {
+            return Err(ModelError::InvalidParameter { name: "frame time", value: t as f32, why: "must be finite" });
+        }
+        let maps = self.adaptation(&scene);
+        let change = self.change.take().map_or(t, |c| c.min(t));
+        let mut state = match (self.state.take(), self.pending.take()) {
             (Some(s), _) => s,
             (None, Some((uniform, since))) => State {
                 width: w,
@@ -254,8 +288,8 @@ impl<'f> Adapter<'f> {
                 let at = y * w..(y + 1) * w;
                 row_targets(op, targets, &cone[at.clone()], &rod[at]);
                 for ((p, c), target) in pixels.iter_mut().zip(courses.iter_mut()).zip(targets.iter()) {
-                    let sigma_cone = c[0].update(target[0], t, System::Cone, &op.cone, course);
-                    let sigma_rod = c[1].update(target[1], t, System::Rod, &op.rod, course);
+                    let sigma_cone = c[0].update(target[0], t, change, System::Cone, &op.cone, course);
+                    let sigma_rod = c[1].update(target[1], t, change, System::Rod, &op.rod, course);
                     *p = display_pixel(*p, colour::scotopic(*p), sigma_cone, sigma_rod, target[2], sigma_disp);
                 }
             },
@@ -372,6 +406,46 @@ mod tests {
                 last = Some(y);
             }
         }
+    }
+
+    #[test]
+    fn a_frame_shows_the_time_since_the_change_whatever_came_before() {
+        // The light goes off at t0 = 0: the frame at 60 s is the same whether it is the first frame after the change
+        // or follows frames at 1 s and 30 s, and it differs from the eye right after the change.
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            let dim = grey(0.05);
+            let frame_at = |times: &[f64]| {
+                let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+                a.pre_adapt(PreAdaptation::Luminance(1000.0), 300.0, 0.0).unwrap();
+                let mut last = None;
+                for &t in times {
+                    last = Some(a.process(&dim, t).unwrap().display);
+                }
+                last.unwrap()
+            };
+            let alone = frame_at(&[60.0]);
+            let after_others = frame_at(&[1.0, 30.0, 60.0]);
+            let at_change = frame_at(&[0.0]);
+            let a = luminance(&alone);
+            let b = luminance(&after_others);
+            assert!((a / b - 1.0).abs() < 1e-5, "{course:?}: 60 s alone {a} vs after 1 s and 30 s {b}");
+            assert!(a > 2.0 * luminance(&at_change), "{course:?}: 60 s of recovery show ({a})");
+        }
+    }
+
+    #[test]
+    fn a_rejected_frame_leaves_the_state_as_it_was() {
+        let run = |bad_frame: bool| {
+            let mut a = Adapter::new(StaticOperator::default(), &Exact, TimeCourse::Paper).unwrap();
+            a.pre_adapt(PreAdaptation::Luminance(1000.0), 300.0, 0.0).unwrap();
+            a.process(&grey(0.05), 1.0).unwrap();
+            if bad_frame {
+                assert!(a.process(&Frame::filled(3, 3, [0.05; 3]).unwrap(), 2.0).is_err());
+                assert!(a.process(&grey(0.05), f64::NAN).is_err(), "a time that is not finite is refused");
+            }
+            luminance(&a.process(&grey(0.05), 30.0).unwrap().display)
+        };
+        assert_eq!(run(true), run(false), "the next good frame continues the course");
     }
 
     #[test]

@@ -35,6 +35,20 @@ pub enum UserCalibration {
     SceneLuminance(f32),
 }
 
+impl UserCalibration {
+    /// Check the user's value (a scale or a luminance must be finite and > 0), before any file is read.
+    pub fn validate(self) -> Result<(), ModelError> {
+        let positive = |v: f32| v.is_finite() && v > 0.0;
+        match self {
+            Self::Scale(s) if !positive(s) => Err(ModelError::invalid("scale", s, "must be > 0")),
+            Self::SceneLuminance(l) if !positive(l) => {
+                Err(ModelError::invalid("scene luminance", l, "must be > 0 cd/m²"))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// What the file says about its units.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct FileCalibration {
@@ -96,18 +110,13 @@ pub fn log_average(frame: &Frame) -> Option<f32> {
 /// [`UserCalibration::SceneLuminance`] only.
 pub fn resolve(user: UserCalibration, file: FileCalibration, frame: &Frame) -> Result<Calibration, ModelError> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
+    user.validate()?;
     match user {
-        UserCalibration::Scale(s) if positive(s.into()) => {
-            return Ok(Calibration { scale: s, source: CalibrationSource::UserScale })
-        }
-        UserCalibration::Scale(s) => return Err(ModelError::invalid("scale", s, "must be > 0")),
-        UserCalibration::SceneLuminance(l) if positive(l.into()) => {
+        UserCalibration::Scale(s) => return Ok(Calibration { scale: s, source: CalibrationSource::UserScale }),
+        UserCalibration::SceneLuminance(l) => {
             let avg = log_average(frame)
                 .ok_or_else(|| ModelError::InvalidFrame("no pixel has a positive luminance to average".into()))?;
             return Ok(Calibration { scale: l / avg, source: CalibrationSource::UserSceneLuminance });
-        }
-        UserCalibration::SceneLuminance(l) => {
-            return Err(ModelError::invalid("scene luminance", l, "must be > 0 cd/m²"))
         }
         UserCalibration::None => {}
     }

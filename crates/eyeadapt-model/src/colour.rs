@@ -29,6 +29,50 @@ impl Chromaticities {
     pub const RADIANCE: Self =
         Self { red: [0.640, 0.330], green: [0.290, 0.600], blue: [0.150, 0.060], white: [1.0 / 3.0, 1.0 / 3.0] };
 
+    /// The colour spaces [`Chromaticities::name`] recognizes, with their published primaries and white.
+    pub const KNOWN: [(&'static str, Self); 8] = [
+        ("Rec. 709 / sRGB", Self::REC709),
+        ("Radiance standard", Self::RADIANCE),
+        (
+            "Rec. 2020",
+            Self { red: [0.708, 0.292], green: [0.170, 0.797], blue: [0.131, 0.046], white: [0.3127, 0.3290] },
+        ),
+        (
+            "Display P3",
+            Self { red: [0.680, 0.320], green: [0.265, 0.690], blue: [0.150, 0.060], white: [0.3127, 0.3290] },
+        ),
+        ("DCI-P3", Self { red: [0.680, 0.320], green: [0.265, 0.690], blue: [0.150, 0.060], white: [0.314, 0.351] }),
+        (
+            "ACES AP0",
+            Self { red: [0.7347, 0.2653], green: [0.0, 1.0], blue: [0.0001, -0.077], white: [0.32168, 0.33767] },
+        ),
+        (
+            "ACES AP1",
+            Self { red: [0.713, 0.293], green: [0.165, 0.830], blue: [0.128, 0.044], white: [0.32168, 0.33767] },
+        ),
+        ("Adobe RGB", Self { red: [0.64, 0.33], green: [0.21, 0.71], blue: [0.15, 0.06], white: [0.3127, 0.3290] }),
+    ];
+
+    /// The name of a well-known colour space with these primaries and white (within 0.002 in x and y).
+    pub fn name(&self) -> Option<&'static str> {
+        let near = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 2e-3 && (a[1] - b[1]).abs() < 2e-3;
+        let same = |c: &Self| {
+            near(self.red, c.red) && near(self.green, c.green) && near(self.blue, c.blue) && near(self.white, c.white)
+        };
+        Self::KNOWN.iter().find(|(_, c)| same(c)).map(|(n, _)| *n)
+    }
+
+    /// The primaries for people: the name where known, and the coordinates, e.g.
+    /// `ACES AP0 (R 0.7347,0.2653 G 0.0000,1.0000 B 0.0001,-0.0770 W 0.3217,0.3377)`.
+    pub fn describe(&self) -> String {
+        let xy = |c: [f64; 2]| format!("{:.4},{:.4}", c[0], c[1]);
+        let coordinates = format!("R {} G {} B {} W {}", xy(self.red), xy(self.green), xy(self.blue), xy(self.white));
+        match self.name() {
+            Some(n) => format!("{n} ({coordinates})"),
+            None => coordinates,
+        }
+    }
+
     /// Whether these chromaticities define a usable colour space: finite, no primary with y = 0 (ACES AP0's blue
     /// has y < 0, which is allowed), a white with y > 0, and primaries that are not collinear.
     pub fn is_valid(&self) -> bool {
