@@ -34,6 +34,8 @@ struct Report {
     fraction_mesopic: f32,
     fraction_photopic: f32,
     replaced_samples: usize,
+    /// What was done to samples a scene cannot hold (empty if nothing).
+    repair: String,
     /// OpenEXR: the window the statistics cover, `data` or `display`.
     statistics_window: &'static str,
 }
@@ -83,6 +85,14 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
         fraction_mesopic: frac(&|v| v > lo && v < hi),
         fraction_photopic: frac(&|v| v >= hi),
         replaced_samples: info.sanitized.total(),
+        repair: {
+            let z = info.sanitized;
+            if z.total() > 0 || z.repaired != Default::default() {
+                sanitized_text(&z)
+            } else {
+                String::new()
+            }
+        },
         statistics_window: match input.crop {
             Some(CropArg::Display) => "display",
             _ => "data",
@@ -122,8 +132,8 @@ fn text(r: &Report) -> String {
         100.0 * r.fraction_mesopic,
         100.0 * r.fraction_photopic
     ));
-    if r.replaced_samples > 0 {
-        lines.push(format!("  replaced     {} NaN/Inf/negative samples", r.replaced_samples));
+    if !r.repair.is_empty() {
+        lines.push(format!("  repaired     {}", r.repair));
     }
     lines.join("\n") + "\n"
 }
@@ -152,4 +162,15 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<usize> {
         eprintln!("{} of {n} files described{}", n - failed.len(), crate::map::failures(&failed));
     }
     Ok(failed.len())
+}
+
+/// What the reader found and did, in words: "3 NaN, 0 +Inf, 506 negative samples; 480 pixels desaturated at
+/// constant luminance, 26 filled from their neighbours, 0 left black".
+pub fn sanitized_text(z: &eyeadapt_io::Sanitized) -> String {
+    let r = z.repaired;
+    format!(
+        "{} NaN, {} +Inf (set to the largest finite value), {} negative samples; {} pixels desaturated at constant \
+         luminance, {} filled from their neighbours, {} left black",
+        z.nan, z.infinite, z.negative, r.desaturated, r.filled, r.blackened
+    )
 }

@@ -206,9 +206,8 @@ fn map_one(
             report.push_str(&format!(", {:.2}% of pixels at the display peak", 100.0 * c));
         }
         let z = info.sanitized;
-        if z.total() > 0 {
-            report
-                .push_str(&format!("\n  replaced {} NaN, {} +Inf, {} negative samples", z.nan, z.infinite, z.negative));
+        if z.total() > 0 || z.repaired != Default::default() {
+            report.push_str(&format!("\n  {}", crate::info::sanitized_text(&z)));
         }
         bar.suspend(|| eprintln!("{report}"));
     }

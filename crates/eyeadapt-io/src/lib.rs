@@ -24,12 +24,14 @@ mod error;
 pub mod exr;
 mod limits;
 pub mod pfm;
+pub mod repair;
 pub mod rgbe;
 pub mod sdr;
 
 pub use error::{Error, ErrorKind, Result};
 pub use exr::Crop;
 pub use limits::{Limits, DEFAULT_MAX_SAMPLES};
+pub use repair::Repaired;
 pub use sdr::SdrFormat;
 
 use eyeadapt_model::calibration::FileCalibration;
@@ -52,7 +54,8 @@ pub struct ReadOptions {
     pub limits: Limits,
 }
 
-/// Samples replaced before the model sees them (NaN and negatives become 0, +Inf the largest finite value).
+/// Samples a scene cannot hold, as the file had them, and what was done to them before the model sees them: +Inf
+/// becomes the largest finite value; pixels with NaN or negative samples are repaired as [`repair`] says.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Sanitized {
     /// NaN samples.
@@ -61,10 +64,12 @@ pub struct Sanitized {
     pub infinite: usize,
     /// Negative samples (−Inf included).
     pub negative: usize,
+    /// The pixels repaired (after the conversion to the working space, which can add negatives: out of gamut).
+    pub repaired: Repaired,
 }
 
 impl Sanitized {
-    /// Total samples replaced.
+    /// Total samples the file held that a scene cannot.
     pub fn total(&self) -> usize {
         self.nan + self.infinite + self.negative
     }
@@ -274,34 +279,38 @@ fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result
 /// Pixels per parallel task of the whole-frame passes here.
 const PIXELS_PER_TASK: usize = 1 << 14;
 
-/// Replace NaN and negative samples by 0 and +Inf by the largest finite sample, counting each, in parallel.
+/// Count NaN, negative and +Inf samples and replace +Inf by the largest finite sample, in parallel. NaN and
+/// negatives are left for [`repair`], after the conversion to the working space.
 fn sanitize(pixels: &mut [[f32; 3]]) -> Sanitized {
     let add = |a: Sanitized, b: Sanitized| Sanitized {
         nan: a.nan + b.nan,
         infinite: a.infinite + b.infinite,
         negative: a.negative + b.negative,
+        repaired: Repaired::default(),
     };
-    // One pass replaces NaN and negatives and finds the largest finite value; a second only if +Inf was seen.
+    // One pass counts and finds the largest finite value; a second replaces +Inf, only if it was seen.
     let (mut s, max_finite) = pixels
         .par_chunks_mut(PIXELS_PER_TASK)
         .map(|chunk| {
-            // Without branches, so the compiler vectorizes it (the branchy loop took 3.2% of a 16.8 MP `map`'s CPU,
-            // this one 2.3%); the counts fit u32 (PIXELS_PER_TASK * 3 samples).
+            // Without branches, so that the compiler vectorizes it; the counts fit u32 (PIXELS_PER_TASK * 3 samples).
             let (mut nan, mut negative, mut infinite, mut max) = (0u32, 0u32, 0u32, 0.0f32);
-            for v in chunk.iter_mut().flatten() {
-                let x = *v;
-                let (is_nan, is_negative, is_infinite) = (x.is_nan(), x < 0.0, x == f32::INFINITY);
-                nan += u32::from(is_nan);
-                negative += u32::from(is_negative);
-                infinite += u32::from(is_infinite);
-                *v = if is_nan || is_negative { 0.0 } else { x };
+            for &x in chunk.iter().flatten() {
+                nan += u32::from(x.is_nan());
+                negative += u32::from(x < 0.0);
+                infinite += u32::from(x == f32::INFINITY);
                 // A comparison: false for NaN and +Inf is kept out.
                 if x > max && x < f32::INFINITY {
                     max = x;
                 }
             }
             let count = |n: u32| n as usize;
-            (Sanitized { nan: count(nan), infinite: count(infinite), negative: count(negative) }, max)
+            let counts = Sanitized {
+                nan: count(nan),
+                infinite: count(infinite),
+                negative: count(negative),
+                repaired: Repaired::default(),
+            };
+            (counts, max)
         })
         .reduce(|| (Sanitized::default(), 0.0), |(a, m), (b, n)| (add(a, b), m.max(n)));
     if s.infinite > 0 {
@@ -331,6 +340,8 @@ fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
     if let Some(m) = matrix {
         raw.pixels.par_iter_mut().with_min_len(PIXELS_PER_TASK).for_each(|p| *p = colour::apply(&m, *p));
     }
+    let mut s = s;
+    s.repaired = repair::repair(&mut raw.pixels, raw.width);
     raw.info.primaries = raw.primaries.unwrap_or(Chromaticities::REC709);
     raw.info.primaries_source = source;
     raw.info.sanitized = s;
@@ -434,18 +445,22 @@ mod tests {
     }
 
     #[test]
-    fn sanitize_by_hand() {
+    fn sanitize_and_repair_by_hand() {
         // Spread over several parallel tasks: the bad samples sit in different chunks.
         let mut pixels = vec![[1.0f32; 3]; 3 * PIXELS_PER_TASK];
         pixels[0] = [f32::NAN, -2.0, 5.0];
         pixels[PIXELS_PER_TASK + 7] = [f32::INFINITY, f32::NEG_INFINITY, 0.5];
         pixels[3 * PIXELS_PER_TASK - 1] = [f32::INFINITY, 7.5, -0.0];
         let s = sanitize(&mut pixels);
-        assert_eq!(s, Sanitized { nan: 1, infinite: 2, negative: 2 });
-        assert_eq!(pixels[0], [0.0, 0.0, 5.0]);
-        // +Inf becomes the largest finite sample of the whole frame (7.5), -Inf counts as negative.
-        assert_eq!(pixels[PIXELS_PER_TASK + 7], [7.5, 0.0, 0.5]);
+        assert_eq!((s.nan, s.infinite, s.negative), (1, 2, 2));
+        // +Inf becomes the largest finite sample of the whole frame (7.5); NaN and negatives are left for repair.
         assert_eq!(pixels[3 * PIXELS_PER_TASK - 1][0], 7.5);
+        assert_eq!(pixels[PIXELS_PER_TASK + 7][0], 7.5);
+        let r = repair::repair(&mut pixels, 1024);
+        // The NaN pixel and the -Inf one have no usable luminance: they take their neighbours' grey of 1.
+        assert_eq!((r.filled, r.desaturated, r.blackened), (2, 0, 0));
+        assert_eq!(pixels[0], [1.0; 3]);
+        assert_eq!(pixels[PIXELS_PER_TASK + 7], [1.0; 3]);
         assert_eq!(pixels.iter().flatten().filter(|v| !v.is_finite() || **v < 0.0).count(), 0);
     }
 }
