@@ -1,4 +1,4 @@
-//! Loading a file as a scene in cd/m²: read, then calibrate (MODEL.md §1).
+//! Loading a file as a scene in cd/m²: read, then calibrate (docs/model.md §1).
 
 use crate::args::InputArgs;
 use anyhow::{Context, Result};

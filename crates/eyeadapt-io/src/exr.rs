@@ -405,8 +405,7 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
 }
 
 /// Blocks decompressed at a time, per thread: enough to keep every thread busy between the copies of the batches
-/// into the frame (the next batch's chunks are read from the file meanwhile; with the crate's PIZ decoder and serial
-/// reads, 16 read a 16.8 MP file in 790 ms, 4 in 830), few enough that the blocks in memory stay well below the
+/// into the frame (the next batch's chunks are read from the file meanwhile), few enough that the blocks in memory stay well below the
 /// frame (32 PIZ blocks of 32 lines: a third of a 16.8 MP frame, and the next batch still compressed; the read's
 /// peak is far below the filter's).
 const BLOCKS_PER_THREAD: usize = 16;

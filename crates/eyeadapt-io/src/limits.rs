@@ -33,8 +33,8 @@ impl Limits {
 }
 
 /// `n` black pixels, or an error if the memory cannot be had (allocation failure is an error, not an abort). The
-/// zeros are written by all threads: the first write to fresh memory faults its pages in (about 0.4 ms a MB here,
-/// 80 ms for a 16.8 MP frame on one thread).
+/// zeros are written by all threads: the first write to fresh memory faults its pages in, which one thread alone
+/// would do slowly for a large frame.
 pub(crate) fn black_pixels(n: usize) -> Result<Vec<[f32; 3]>, ErrorKind> {
     use rayon::prelude::*;
     let mut v = Vec::new();

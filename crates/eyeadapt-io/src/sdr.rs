@@ -49,7 +49,7 @@ fn quantize<T: Copy + Default + Send>(
     let mut out = vec![T::default(); pixels.len() * 3];
     schedule::for_each_row(&mut out, 3 * CHUNK, move |k, codes| {
         // `relative` first over a small block (a plain loop over pixels, which vectorizes), then the codes (table
-        // lookups, which do not): fused per pixel, the two ran 2x slower than apart.
+        // lookups, which do not): fused per pixel, neither would vectorize.
         let mut block = [[0.0f32; 3]; BLOCK];
         for (codes, pixels) in codes.chunks_mut(3 * BLOCK).zip(pixels[k * CHUNK..].chunks(BLOCK)) {
             let block = &mut block[..pixels.len()];
@@ -283,8 +283,8 @@ mod tests {
     fn fast_codes_match_the_exact_ones() {
         let values: Vec<f32> = (0..=2_000_000).map(|k| k as f32 / 2e6).chain([-1.0, 2.0, f32::NAN]).collect();
         let pixels: Vec<[f32; 3]> = values.iter().map(|&v| [v; 3]).collect();
-        // Measured: no 8-bit code differs from the exact ones (thresholds; with the fast power 10 of 2,000,004
-        // did), 3,275 16-bit codes differ by one (f32 arithmetic near a rounding boundary); none by more.
+        // No 8-bit code differs from the exact ones (thresholds); some 16-bit codes differ by one (f32 arithmetic
+        // near a rounding boundary); none by more.
         for (top, share, codes) in [
             (255.0, 0.0, quantize8(&pixels).iter().map(|&c| u32::from(c)).collect::<Vec<_>>()),
             (65535.0, 5e-3, quantize16(&pixels).iter().map(|&c| u32::from(c)).collect()),

@@ -1,5 +1,5 @@
 //! The time-dependent operator: frames with their times in, display frames out, one frame of adaptation state kept
-//! in between (Ledda et al. 2004, section 5.2; MODEL.md §7).
+//! in between (Ledda et al. 2004, section 5.2; docs/time.md).
 //!
 //! Each pixel holds, for cones and rods separately, the course it is on: `sigma_in`, `sigma_fin`, the time the
 //! course began and the pre-adaptation energy `E` that sets its speed. Every frame gives each pixel a target `sigma`
@@ -30,7 +30,8 @@ struct Course {
     sigma_fin: f32,
     /// The target that started this course: retargets are measured against it.
     anchor: f32,
-    /// Time the course began, s (f32: millisecond precision for a day of video).
+    /// Time the course began, s. An f32: steps of 1/256 s up to 2^15 s (9 h), 1/128 s up to 18 h, finer than any
+    /// frame interval of video.
     start: f32,
     /// Pre-adaptation energy `E` of Eq. (16), cd/m²·s.
     energy: f32,

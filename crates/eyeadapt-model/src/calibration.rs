@@ -1,4 +1,4 @@
-//! Calibration: the factor from a file's pixel values to luminance in cd/m² (MODEL.md §1).
+//! Calibration: the factor from a file's pixel values to luminance in cd/m² (docs/model.md §1).
 //!
 //! The model is absolute, so the first of these that applies sets the scale: the user (`scale`, or the scene's
 //! log-average luminance), the file's metadata (Radiance `EXPOSURE`, OpenEXR `whiteLuminance`), the default.
@@ -106,7 +106,7 @@ pub fn log_average(frame: &Frame) -> Option<f32> {
     (count > 0).then(|| (sum / count as f64).exp() as f32)
 }
 
-/// Resolve the scale in MODEL.md §1's order. `frame` (working-space RGB, file units) is needed for
+/// Resolve the scale in docs/model.md §1's order. `frame` (working-space RGB, file units) is needed for
 /// [`UserCalibration::SceneLuminance`] only.
 pub fn resolve(user: UserCalibration, file: FileCalibration, frame: &Frame) -> Result<Calibration, ModelError> {
     let positive = |v: f64| v.is_finite() && v > 0.0;

@@ -2,7 +2,7 @@
 //! of Eq. (6) and (7).
 //!
 //! The working space is linear Rec. 709 / sRGB (D65). A file with other primaries is converted through CIE XYZ,
-//! with a Bradford chromatic adaptation of its white to D65 (MODEL.md §1).
+//! with a Bradford chromatic adaptation of its white to D65 (docs/model.md §1).
 
 /// A 3×3 matrix, row-major, applied to column vectors.
 pub type Mat3 = [[f64; 3]; 3];
@@ -21,7 +21,7 @@ pub struct Chromaticities {
 }
 
 impl Chromaticities {
-    /// ITU-R BT.709 / sRGB primaries with a D65 white: the default when a file names none (MODEL.md §1).
+    /// ITU-R BT.709 / sRGB primaries with a D65 white: the default when a file names none (docs/model.md §1).
     pub const REC709: Self =
         Self { red: [0.64, 0.33], green: [0.30, 0.60], blue: [0.15, 0.06], white: [0.3127, 0.3290] };
 
@@ -119,13 +119,13 @@ pub const XYZ_FROM_WORKING: Mat3 = [
 
 /// Scotopic luminance coefficients on CIE XYZ, Eq. (7): `Y' = -0.702 X + 1.039 Y + 0.433 Z`.
 ///
-/// The paper prints them on R, G, B; they are Pattanaik et al. (1998)'s coefficients on XYZ (MODEL.md §2).
+/// The paper prints them on R, G, B; they are Pattanaik et al. (1998)'s coefficients on XYZ (docs/model.md §2).
 pub const SCOTOPIC_FROM_XYZ: [f64; 3] = [-0.702, 1.039, 0.433];
 
 /// Photopic luminance coefficients on working-space RGB, Eq. (6): CIE Y of linear Rec. 709.
 ///
 /// The printed `0.256R + 0.67G + 0.065B` is Radiance's `0.265, 0.670, 0.065` (Radiance primaries) with two
-/// digits swapped; Y is computed from the primaries instead (MODEL.md §2).
+/// digits swapped; Y is computed from the primaries instead (docs/model.md §2).
 pub const PHOTOPIC_FROM_WORKING: [f32; 3] =
     [XYZ_FROM_WORKING[1][0] as f32, XYZ_FROM_WORKING[1][1] as f32, XYZ_FROM_WORKING[1][2] as f32];
 
@@ -146,7 +146,7 @@ pub fn photopic(rgb: [f32; 3]) -> f32 {
     dot(PHOTOPIC_FROM_WORKING, rgb)
 }
 
-/// Scotopic luminance `Y'` of a working-space pixel, Eq. (7), clamped at 0 (MODEL.md §2).
+/// Scotopic luminance `Y'` of a working-space pixel, Eq. (7), clamped at 0 (docs/model.md §2).
 #[inline]
 pub fn scotopic(rgb: [f32; 3]) -> f32 {
     dot(SCOTOPIC_FROM_WORKING, rgb).max(0.0)

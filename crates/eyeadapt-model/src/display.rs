@@ -1,5 +1,5 @@
 //! The display: inverse response for the viewer of the display, colour, and the SDR highlight shoulder
-//! (Ledda et al. 2004, section 4.4, Eq. 12-13; MODEL.md §6).
+//! (Ledda et al. 2004, section 4.4, Eq. 12-13; docs/model.md §6).
 
 use crate::photoreceptor::{relayed_luminance, Receptor};
 use crate::{Frame, ModelError};
@@ -7,10 +7,10 @@ use crate::{Frame, ModelError};
 /// Default display adaptation level `L_da` in cd/m²: the paper uses "a value between 30 and 50" (after Eq. 13).
 pub const DEFAULT_ADAPTATION: f32 = 40.0;
 
-/// Default peak luminance of an SDR display, cd/m² (MODEL.md §6).
+/// Default peak luminance of an SDR display, cd/m² (docs/model.md §6).
 pub const DEFAULT_PEAK: f32 = 100.0;
 
-/// Default knee of the highlight shoulder, as a fraction of the display peak (MODEL.md §6).
+/// Default knee of the highlight shoulder, as a fraction of the display peak (docs/model.md §6).
 pub const DEFAULT_KNEE: f32 = 0.6;
 
 /// What an SDR output does with display luminance above its peak.
@@ -78,8 +78,8 @@ impl Display {
     }
 
     /// [`Display::to_sdr`] for every pixel of `run`, in place. Not generic and never inlined: the loop is compiled
-    /// (and vectorized) here, whatever the crate that calls it (inlined into the PNG writer's closures, it once
-    /// compiled to a scalar call per pixel after an unrelated change in that crate, and the write took 1.6x as long).
+    /// (and vectorized) here, whatever the crate that calls it (inlined into a caller's closures, the compiler may
+    /// turn it into a scalar call per pixel).
     #[inline(never)]
     pub fn run_to_sdr(&self, run: &mut [[f32; 3]]) {
         let display = *self;
@@ -106,11 +106,11 @@ impl Display {
     }
 }
 
-/// The highlight shoulder of MODEL.md §6: identity up to the knee `k`, then
+/// The highlight shoulder of docs/model.md §6: identity up to the knee `k`, then
 /// `k + (1 - k) (1 - (v / k)^(-k / (1 - k)))`: continuous with a continuous first derivative at the knee
 /// (slope `k / v` of the power term equals 1 there), asymptotic to 1, and a power law in `v`, so highlights far above
 /// the peak keep their relative detail (with `k = 0.6`, 99.5% of the peak is reached only at 11× the peak; an
-/// exponential shoulder tried first reached it at 1.7× and left 7-18% of the pixels of bright interiors at the peak).
+/// exponential shoulder reaches it at 1.7× and leaves 7-18% of the pixels of bright interiors at the peak).
 /// It is applied to the largest channel and the pixel scaled by the same factor, so hue is kept.
 #[inline]
 pub fn shoulder(v: f32, k: f32) -> f32 {
@@ -130,7 +130,7 @@ fn shoulder_above(v: f32, k: f32) -> f32 {
 /// Ledda et al. 2004, Eq. (12), (13) and the colour rule after them, for one pixel:
 /// `RGB_out = RGB_in * (Y_coneO / Y) + Y_rodO`, display luminance in cd/m².
 ///
-/// With the closed form of the inverse response (MODEL.md §4), `Y_coneO / Y = mes * sigma_disp / sigma_cone`
+/// With the closed form of the inverse response (docs/model.md §4), `Y_coneO / Y = mes * sigma_disp / sigma_cone`
 /// and `Y_rodO = (1 - mes) * sigma_disp * Y' / sigma_rod`: the rods add achromatic light, so colour fades in the
 /// dark. `rgb` is the scene pixel in cd/m², `y_rod` its scotopic luminance.
 #[inline]
@@ -193,7 +193,7 @@ mod tests {
 
     #[test]
     fn fully_photopic_pixel_at_its_adaptation_level_shows_at_the_display_level() {
-        // Y = I_A = L_da: sigma_cone = sigma_disp, so Y_out = Y (MODEL.md §6: "a region at L_da shows at L_da").
+        // Y = I_A = L_da: sigma_cone = sigma_disp, so Y_out = Y (docs/model.md §6: "a region at L_da shows at L_da").
         let d = Display::default();
         let sigma = Receptor::CONE.half_saturation(40.0);
         let out = display_pixel([40.0; 3], 0.0, sigma, 1.0, 1.0, d.sigma());

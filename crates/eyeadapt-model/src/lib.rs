@@ -5,7 +5,7 @@
 //!
 //! | paper | module |
 //! |---|---|
-//! | scene units, cd/m² (MODEL.md §1) | [`calibration`] |
+//! | scene units, cd/m² (docs/model.md §1) | [`calibration`] |
 //! | Eq. (6), (7): photopic and scotopic luminance | [`colour`] |
 //! | Eq. (8)-(10): local adaptation by the bilateral filter | [`local`], strategies in [`filter`] |
 //! | Eq. (1)-(5): Naka-Rushton response, half-saturation | [`photoreceptor`] |

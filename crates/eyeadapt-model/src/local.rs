@@ -1,5 +1,5 @@
 //! Local adaptation: the adaptation luminance `I_A(x, y)` of cones and rods from the bilateral filter
-//! (Ledda et al. 2004, section 4.2, Eq. 8-10; MODEL.md §3).
+//! (Ledda et al. 2004, section 4.2, Eq. 8-10; docs/model.md §3).
 
 use crate::calibration::MAX_SCENE_LUMINANCE;
 use crate::colour;
@@ -18,7 +18,7 @@ pub const SIGMA_G_RELATIVE: f32 = 0.15;
 pub const MIN_SIGMA_G_RELATIVE: f32 = 1e-3;
 
 /// Default spatial sigma as a fraction of the larger image side: 0.02 (Durand and Dorsey 2002's choice for the same
-/// filter; the paper gives none, MODEL.md §3).
+/// filter; the paper gives none, docs/model.md §3).
 pub const SIGMA_S_RELATIVE: f32 = 0.02;
 
 /// Luminances below this (cd/m²) are raised to it before filtering: the relative range kernel of Eq. (10) needs

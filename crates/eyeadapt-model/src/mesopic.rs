@@ -7,7 +7,7 @@ pub const LOG_SCOTOPIC_LIMIT: f32 = -2.0;
 pub const LOG_MESOPIC_WIDTH: f32 = 2.6;
 
 /// Ledda et al. 2004, Eq. (11): `mes = 3x^2 - 2x^3` with `x = (log10 I_A + 2) / 2.6`, clamped to [0, 1]
-/// (MODEL.md §5). `i_a` is the cones' adaptation luminance in cd/m²; 1 is all cones, 0 all rods.
+/// (docs/model.md §5). `i_a` is the cones' adaptation luminance in cd/m²; 1 is all cones, 0 all rods.
 #[inline]
 pub fn mesopic_factor(i_a: f32) -> f32 {
     mesopic_factor_log10(i_a.log10())

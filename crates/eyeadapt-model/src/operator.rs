@@ -13,7 +13,7 @@ use crate::mesopic::mesopic_factor_log10;
 use crate::photoreceptor::Receptor;
 use crate::{colour, fastmath, schedule, ModelError};
 
-/// The parameters of the static operator; `Default` is the paper's model with MODEL.md's decisions.
+/// The parameters of the static operator; `Default` is the paper's model with the decisions of docs/model.md.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StaticOperator {
     /// Spatial sigma of the bilateral filter (Eq. 8).
@@ -89,7 +89,7 @@ impl StaticOperator {
 
     /// Eq. (4) and (11) at one pixel: `[sigma_cone, sigma_rod, mes]` for the adaptation luminances of cones and rods
     /// (cd/m²). One logarithm per receptor serves both equations ([`fastmath`], errors stated there).
-    #[inline(always)] // inlined, the per-pixel loops around it vectorize (called, they ran 3x slower)
+    #[inline(always)] // inlined, the per-pixel loops around it vectorize
     pub fn adapted(&self, ia_cone: f32, ia_rod: f32) -> [f32; 3] {
         let (ln_cone, ln_rod) = (fastmath::ln(ia_cone), fastmath::ln(ia_rod));
         [

@@ -2,7 +2,7 @@
 //! section 4, Eq. 1-5).
 
 /// Naka-Rushton exponent `n` of Eq. (1). The paper gives only `0.7 < n < 2.0`; 0.73 is the value of Pattanaik et
-/// al. (2000), the model this one extends (MODEL.md §4).
+/// al. (2000), the model this one extends (docs/model.md §4).
 pub const N: f32 = 0.73;
 
 /// Exponent `alpha` of the half-saturation, Eq. (4): 0.69 (Xie and Stockham 1989, as the paper gives it).
@@ -12,7 +12,7 @@ pub const ALPHA: f32 = 0.69;
 pub const BETA_CONE: f32 = 5.83;
 
 /// Scale `beta` of the rods' half-saturation, Eq. (4), in cd/m²: rods are the more sensitive system, so the
-/// smaller value of the paper's range (MODEL.md §4).
+/// smaller value of the paper's range (docs/model.md §4).
 pub const BETA_ROD: f32 = 2.0;
 
 /// The constants of one photoreceptor system: `sigma = beta * I_A^alpha` (Eq. 4, 5).
@@ -68,7 +68,7 @@ pub fn inverse_response(r: f32, sigma_disp: f32, n: f32) -> f32 {
 /// The closed form of `inverse_response(response(y, sigma, n), sigma_disp, n)`: `sigma_disp * y / sigma`.
 ///
 /// Eq. (1) and its inverse (12, 13) use the same `n`, so the round trip is exact in real arithmetic and this form
-/// avoids `1 - R` rounding to 0 at highlights (MODEL.md §4). The operator uses it; a test checks the two agree.
+/// avoids `1 - R` rounding to 0 at highlights (docs/model.md §4). The operator uses it; a test checks the two agree.
 #[inline]
 pub fn relayed_luminance(y: f32, sigma: f32, sigma_disp: f32) -> f32 {
     sigma_disp * y / sigma

@@ -1,8 +1,11 @@
-//! How the per-pixel passes run: the one place in the model that knows about threads.
+//! How the per-pixel passes run, in parallel. Threads live here and in one other place: the bilateral grid
+//! (`filter/grid.rs`) runs its own parallel loops over grid columns, pixel rows and cell bands, since their shapes
+//! are the grid's own.
 //!
 //! Every pass splits its output into rows (or grid lines) that rayon may hand to any thread; each output element
-//! depends only on the input, never on the order of work, so the result is bit-identical for any thread count.
-//! The number of threads is the caller's choice (a rayon pool, e.g. `--threads` in the CLI).
+//! depends only on the input, never on the order of work, so the result is bit-identical for any thread count (the
+//! grid follows the same rule). The number of threads is the caller's choice (a rayon pool, e.g. `--threads` in the
+//! CLI).
 
 use rayon::prelude::*;
 

@@ -1,4 +1,4 @@
-//! The time course of adaptation (Ledda et al. 2004, section 5, Eq. 14-17, Table 1; MODEL.md §7).
+//! The time course of adaptation (Ledda et al. 2004, section 5, Eq. 14-17, Table 1; docs/time.md).
 //!
 //! After a change of illumination the half-saturation `sigma` of each pixel moves from `sigma_in` (the state before)
 //! to `sigma_fin` (fully adapted to the new scene) as `sigma_t = sigma_fin + f(t) (sigma_in - sigma_fin)`, where
@@ -63,7 +63,7 @@ pub enum Direction {
     Light,
 }
 
-/// Which time course to follow (MODEL.md §7).
+/// Which time course to follow (docs/time.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum TimeCourse {
     /// Eq. (14)-(17) as printed.
@@ -195,7 +195,7 @@ impl TimeCourse {
     pub fn interpolate(self, sigma_in: f32, sigma_fin: f32, ln_ratio: f32, f: f64) -> f32 {
         match self {
             Self::Paper => (f64::from(sigma_fin) + f * (f64::from(sigma_in) - f64::from(sigma_fin))) as f32,
-            // The ends exactly (the fast power is within 1e-6 of them, not on them).
+            // The ends exactly: `exp(f ln_ratio)` comes within `fastmath`'s bounds of them, not onto them.
             Self::Fitted if f >= 1.0 => sigma_in,
             Self::Fitted if f <= 0.0 => sigma_fin,
             Self::Fitted => {
@@ -205,8 +205,8 @@ impl TimeCourse {
         }
     }
 
-    /// Seconds after which `f` is 0 (or below 10^-6) for every energy, for a change of up to `log_ratio` log10
-    /// units.
+    /// Seconds after which the course is taken as ended (`sigma_t = sigma_fin`): `f` is below 10^-6 there for
+    /// every energy, for a change of up to `log_ratio` log10 units (the tests check 4).
     #[inline]
     pub fn length(self, log_ratio: f64) -> f64 {
         match self {

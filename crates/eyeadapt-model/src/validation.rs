@@ -1,11 +1,11 @@
-//! The paper's validation of dark adaptation (Ledda et al. 2004, section 6.1, Fig. 10-11; MODEL.md §8).
+//! The paper's validation of dark adaptation (Ledda et al. 2004, section 6.1, Fig. 10-11; docs/time.md (Validation)).
 //!
 //! A bright white pre-adaptation, then scenes of a dim constant background with a central target of increasing
 //! luminance, each watched for 40 minutes. The paper's observers are replaced by an absolute criterion: a target is
 //! *seen* when its displayed luminance exceeds the background's by the display viewer's just-noticeable difference,
 //! [`Tvi::jnd`] (1% of the display adaptation level `L_da` by default, Weber's fraction at photopic levels). A
 //! contrast-ratio criterion cannot work: where target and background share the same `sigma_t`, their displayed ratio
-//! is constant in time (MODEL.md §8).
+//! is constant in time (docs/time.md (Validation)).
 
 use crate::adapter::{Adapter, PreAdaptation};
 use crate::filter::AdaptationFilter;
@@ -33,8 +33,8 @@ pub struct Tvi {
 
 impl Tvi {
     /// The default experiment: 1000 cd/m² white for 5 min (its energy is far above the cap of Eq. 16: a strong
-    /// bleach), a 10^-3 cd/m² background (scotopic), 36 targets log-spaced from 1.2× the background to 30 cd/m²,
-    /// 40 minutes each, JND 1% of `L_da`.
+    /// bleach), a 10^-5 cd/m² background (scotopic), 40 targets log-spaced from 1.2·10^-5 to 30 cd/m², 40 minutes
+    /// each, JND 1% of `L_da`.
     pub fn standard(op: &StaticOperator) -> Self {
         let (lo, hi, n) = (1.2e-5f32.log10(), 30f32.log10(), 40);
         let targets = (0..n).map(|i| 10f32.powf(lo + (hi - lo) * i as f32 / (n - 1) as f32)).collect();

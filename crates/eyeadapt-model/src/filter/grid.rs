@@ -55,9 +55,8 @@ impl Default for BilateralGrid {
 fn cell(coord: f32, len: usize) -> (u32, f32) {
     let c = coord.max(0.0);
     // Truncation is floor for c >= 0 (and avoids a libm call). Through i32: f32 -> i32 is one instruction on x86-64,
-    // scalar or vector, f32 -> u32 and f32 -> usize are not (this sits on the splat's and the slice's critical path;
-    // through u32 the vectorized placement of the pixels was 2% slower a plane); the grid has far fewer than 2^31
-    // cells along an axis (MAX_CELLS).
+    // scalar or vector, f32 -> u32 and f32 -> usize are not (this sits on the splat's and the slice's critical path);
+    // the grid has far fewer than 2^31 cells along an axis (MAX_CELLS).
     let i = (c as i32).min(len.saturating_sub(2) as i32);
     (i as u32, (c - i as f32).clamp(0.0, 1.0))
 }
@@ -268,7 +267,7 @@ fn occupancy(values: &[f32], z_min: f32, p: &Placement, l: &Layout) -> Occupancy
     zs.par_chunks_mut(w.max(1)).zip(per_row.spans.par_chunks_mut(l.gw)).enumerate().with_min_len(16).for_each(
         |(y, (z_row, used))| {
             // Copies, kept in registers: through the captured references the loop reloads them after every store and
-            // does not vectorize (2.7x slower).
+            // does not vectorize.
             let (z_min, cell_z) = (z_min, l.cell_z);
             for (z, &v) in z_row.iter_mut().zip(&values[y * w..]) {
                 *z = (ln(v) - z_min) / cell_z;
@@ -293,8 +292,7 @@ const BLOCK: usize = 128;
 
 /// A block of pixels' lower corner in a row buffer (`gz_len` cells a column) and the weight of the upper cell along
 /// `ln I`, as [`cell`] places them: a loop of its own, which the compiler vectorizes; the gathers and scatters that
-/// use them then start from loads, not from a chain of conversions (slice 75 -> 62 ms, splat 96 -> 76 ms a plane at
-/// 16.8 MP).
+/// use them then start from loads, not from a chain of conversions.
 #[inline(always)]
 fn corners(lower: &mut [u32; BLOCK], tz: &mut [f32; BLOCK], zs: &[f32], offsets: &[u32], gz_len: usize) {
     for ((b, t), (&z, &offset)) in lower.iter_mut().zip(tz.iter_mut()).zip(zs.iter().zip(offsets)) {
@@ -385,7 +383,7 @@ fn total_cells(spans: &[Span]) -> usize {
 
 impl Bands {
     /// Room for the cells of `spans`, zeroed, in `storage` (whatever it held): a buffer already written to is
-    /// reused without the page faults of fresh memory (about 0.4 ms a MB here, as many as the passes' cells).
+    /// reused without the page faults of fresh memory (one per page of the passes' cells).
     fn new(spans: Vec<Span>, mut storage: Vec<Cell>) -> Self {
         let mut start = Vec::with_capacity(spans.len());
         let mut total = 0;
@@ -395,7 +393,7 @@ impl Bands {
         }
         // Zeros written, not calloc'd: the passes add into the cells, and a read of a calloc'd page maps the shared
         // zero page, whose copy on the first write costs a fault and a TLB shootdown across threads. Written by all
-        // threads (on one, 3-5 MB of cells took 5 ms at 1 MP while the others waited).
+        // threads, so that none waits while one zeroes megabytes.
         storage.clear();
         storage.par_extend(rayon::iter::repeat_n([0.0; 2], total));
         Self { spans, start, cells: storage }
@@ -583,7 +581,7 @@ fn blur(splatted: Bands, l: &Layout, plan: BlurPlan) -> Bands {
 
 /// Read one pixel row bilinearly in x and `ln I` from its row buffer (`cells`, `gz_len` cells a column), each
 /// pixel's result written over its `ln I` coordinate in `row` (read first). The division runs in a loop of its own
-/// (vectorized: slice 66 -> 62 ms a plane at 16.8 MP).
+/// (which vectorizes).
 fn slice_row(row: &mut [f32], cells: &[Cell], p: &Placement, values: &[f32], gz_len: usize) {
     let (mut lower, mut tzs, mut dens) = ([0u32; BLOCK], [0f32; BLOCK], [0f32; BLOCK]);
     let blocks = row.chunks_mut(BLOCK).zip(values.chunks(BLOCK));

@@ -15,7 +15,7 @@ use crate::frame::Plane;
 /// The kernel of the bilateral filter, Eq. (8)-(10).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BilateralKernel {
-    /// Standard deviation of the spatial Gaussian `f`, in pixels. The paper gives none (MODEL.md §3).
+    /// Standard deviation of the spatial Gaussian `f`, in pixels. The paper gives none (docs/model.md §3).
     pub sigma_s: f32,
     /// Relative width of the range Gaussian `g`: `sigma_g = sigma_g_relative * I_s` (Eq. 10 and the text after it:
     /// 0.15).
