@@ -1,0 +1,62 @@
+//! `eyeadapt info`: statistics of what the file holds, the primaries by name, and our own outputs read back.
+
+mod common;
+
+use std::path::PathBuf;
+
+fn info_json(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["info", "--json"];
+    all.extend_from_slice(args);
+    let o = common::run(&all);
+    assert!(o.status.success(), "{args:?}: {}", common::stderr(&o));
+    serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()[0].clone()
+}
+
+#[test]
+fn statistics_cover_the_data_window_not_the_padding() {
+    // t08: a 400x300 data window inside a 501x401 display window, black outside.
+    let path = common::data_dir().join("edge/exr_displaywindow/t08.exr");
+    let p = path.to_str().unwrap();
+    let default = info_json(&[p]);
+    let data = info_json(&[p, "--crop", "data"]);
+    let display = info_json(&[p, "--crop", "display"]);
+    assert_eq!(default["statistics_window"], "data");
+    assert_eq!(default["fraction_scotopic"], data["fraction_scotopic"]);
+    assert_eq!((default["width"].as_u64(), default["height"].as_u64()), (Some(400), Some(300)));
+    let (dflt, disp) = (default["fraction_scotopic"].as_f64().unwrap(), display["fraction_scotopic"].as_f64().unwrap());
+    // 40% of the display window is padding; none of it may count as a scotopic scene.
+    assert!(disp >= dflt + 0.3, "the padding counted only with --crop display: {dflt} vs {disp}");
+}
+
+#[test]
+fn primaries_are_named() {
+    let carrots = common::data_dir().join("stills/exr/Carrots.exr");
+    let r = info_json(&[carrots.to_str().unwrap()]);
+    let primaries = r["primaries"].as_str().unwrap();
+    assert!(primaries.starts_with("ACES AP0 (R 0.7347,0.2653"), "{primaries}");
+    let example = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/desk.exr");
+    let r = info_json(&[example.to_str().unwrap()]);
+    assert!(r["primaries"].as_str().unwrap().starts_with("Rec. 709 / sRGB (default"), "{}", r["primaries"]);
+}
+
+#[test]
+fn info_reads_the_adaptation_map_that_map_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let example = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/desk.exr");
+    let (png, adaptation) = (dir.path().join("d.png"), dir.path().join("adaptation.exr"));
+    let o = common::run(&[
+        "map",
+        example.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--save-adaptation",
+        adaptation.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let r = info_json(&[adaptation.to_str().unwrap(), "--scale", "1"]);
+    assert!(r["format"].as_str().unwrap().contains("I_A_cone"), "{}", r["format"]);
+    // The cones' adaptation luminance of a lit room, cd/m²: positive, and within the scene's range.
+    let scene = info_json(&[example.to_str().unwrap()]);
+    let (lo, hi) = (r["luminance_min"].as_f64().unwrap(), r["luminance_max"].as_f64().unwrap());
+    assert!(lo > 0.0 && hi <= scene["luminance_max"].as_f64().unwrap() * 1.01, "{lo} {hi}");
+}
