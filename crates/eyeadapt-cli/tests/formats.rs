@@ -135,15 +135,15 @@ fn yc_errors(test: &eyeadapt_model::Frame, reference: &eyeadapt_model::Frame) ->
 
 #[test]
 fn luminance_chroma_copies_agree_with_their_rgb_originals() {
-    // Measured 2026-12-13 (mean, p99): luminance (0.00144, 0.0038), (0.00141, 0.0037), (0.0037, 0.034); chroma
-    // (0.033, 0.285), (0.033, 0.284), (0.038, 0.255). Luminance differs by half rounding (and B44's loss in the
-    // third pair); chroma by the 2x2 subsampling, most at colour edges. Grey in place of the chroma would be off by
+    // Luminance differs by half rounding (and, in the third pair, by B44's loss and by the near-black pixels with
+    // negative samples, which the two copies hold differently and which are repaired each from its own
+    // neighbours); chroma by the 2x2 subsampling, most at colour edges. Grey in place of the chroma would be off by
     // 0.43-0.79 on average (checked below), so the bounds say the chroma is there and in the right place.
     let load = |p: &str| read(&common::data_dir().join(p), &ReadOptions::default()).unwrap().frame;
     for (yc, rgb, luminance, chroma) in [
         ("edge/exr_layout/Rec709_YC.exr", "edge/exr_layout/Rec709.exr", (0.002, 0.005), (0.04, 0.33)),
         ("edge/exr_layout/XYZ_YC.exr", "edge/exr_layout/XYZ.exr", (0.002, 0.005), (0.04, 0.33)),
-        ("stills/exr_codecs/office_comp_b44.exr", "stills/exr_codecs/office_comp_piz.exr", (0.005, 0.04), (0.045, 0.3)),
+        ("stills/exr_codecs/office_comp_b44.exr", "stills/exr_codecs/office_comp_piz.exr", (0.006, 0.04), (0.045, 0.3)),
     ] {
         let (test, reference) = (load(yc), load(rgb));
         let [l, c] = yc_errors(&test, &reference);
@@ -285,7 +285,7 @@ fn info_lists_the_views_and_the_one_read_and_map_takes_view() {
     assert!(o.status.success() && out.exists(), "{}", common::stderr(&o));
     let o = common::run(&["map", fog, "--view", "centre", "-o", dir.path().join("x.png").to_str().unwrap()]);
     let err = common::stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(2), "a view the file lacks is a usage error: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("Fog.exr") && err.contains("no view named 'centre' (views: left, right)"), "{err}");
 }
