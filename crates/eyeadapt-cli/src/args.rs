@@ -16,6 +16,7 @@ Examples:
   eyeadapt map night.exr -o night.jpg --scene-luminance 0.05 --quality 92
   eyeadapt map scene.hdr -o scene.png --filter exact --save-adaptation adaptation.exr
   eyeadapt info photos/*.exr --json
+  eyeadapt sequence frames/ -o walk.mp4 --fps 24 --start-adapted-to 1000
 
 Existing outputs are kept unless --overwrite is given; an output that would overwrite an input is always refused.\nExit codes: 0 all files done, 1 some files failed, 2 usage error (nothing written), 130 interrupted.";
 
@@ -45,7 +46,7 @@ pub enum Command {
     Map(MapArgs),
     /// Describe HDR files: size, channels, calibration, luminance statistics.
     Info(InfoArgs),
-    /// Map a frame sequence with adaptation over time, to images or a video (ffmpeg).
+    /// Map a frame sequence with adaptation over time, to images or a video.
     Sequence(SequenceArgs),
     /// Show how a scene looks at given times after the light changes (dark or light adaptation).
     Simulate(SimulateArgs),
@@ -120,7 +121,7 @@ pub struct SequenceArgs {
     /// The model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Output: a printf pattern of images (`out/frame.%04d.png`) or a video file (.mp4, .mkv, .mov; needs ffmpeg).
+    /// Output: a printf pattern of images (`out/frame.%04d.png`) or a video file (.mp4, .mkv, .mov; see --encoder).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Frames per second: frame i is seen at i / fps seconds.
@@ -142,9 +143,24 @@ pub struct SequenceArgs {
     /// JPEG quality for .jpg frames.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100), default_value_t = 90)]
     pub quality: u8,
-    /// x264 preset for video output (slower presets give smaller files at the same quality, CRF 18).
-    #[arg(long, value_parser = X264_PRESETS, default_value = "veryfast")]
-    pub preset: String,
+    /// Which encoder writes a video.
+    #[arg(long, value_enum, default_value_t = EncoderArg::Auto)]
+    pub encoder: EncoderArg,
+    /// x264 preset of --encoder ffmpeg (slower presets give smaller files at the same quality, CRF 18; default
+    /// veryfast). Giving one makes --encoder auto choose ffmpeg.
+    #[arg(long, value_parser = X264_PRESETS)]
+    pub preset: Option<String>,
+}
+
+/// `--encoder`: which encoder writes a video.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EncoderArg {
+    /// The embedded encoder, unless the request needs ffmpeg: --depth 10, a .mkv or .mov file, or --preset.
+    Auto,
+    /// OpenH264, built in: 8-bit H.264 in .mp4; needs nothing installed.
+    Embedded,
+    /// ffmpeg with x264 (needs ffmpeg on the PATH): 8- or 10-bit H.264 in .mp4, .mkv or .mov.
+    Ffmpeg,
 }
 
 /// The presets of x264, fastest first.
@@ -175,12 +191,15 @@ pub struct SimulateArgs {
     /// Folder for the frames (created if missing), named in time order: 00_1s.png, 01_3s.png, ...
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
-    /// Also write a contact sheet of the frames with their times (PNG).
+    /// Also write a contact sheet of the frames with their times: .png or .jpg.
     #[arg(long, value_name = "FILE")]
     pub contact_sheet: Option<PathBuf>,
-    /// Also write a time-lapse video (.mp4/.mkv, needs ffmpeg) from the change to --duration.
+    /// Also write a time-lapse video (.mp4, .mkv or .mov; see --encoder) from the change to --duration.
     #[arg(long, value_name = "FILE")]
     pub video: Option<PathBuf>,
+    /// Which encoder writes the video (auto: the embedded one, ffmpeg for .mkv or .mov).
+    #[arg(long, value_enum, default_value_t = EncoderArg::Auto)]
+    pub encoder: EncoderArg,
     /// Length of the time-lapse, scene time.
     #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "40m")]
     pub duration: f64,
@@ -453,6 +472,8 @@ mod tests {
         for line in [
             "eyeadapt map a.exr -o a.png",
             "eyeadapt sequence frames/ -o out.mp4 --fps 30 --start-adapted-to 1000 --time-course fitted",
+            "eyeadapt sequence frames/ -o out.mkv --encoder ffmpeg --depth 10 --preset slow",
+            "eyeadapt simulate --before 1000 --scene a.exr -o dir --video v.mp4 --encoder embedded",
             "eyeadapt simulate --before 1000 --scene a.exr --at 1s,1m -o dir",
             "eyeadapt validate tvi -o dir",
         ] {

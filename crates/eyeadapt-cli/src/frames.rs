@@ -1,11 +1,14 @@
 //! Frame lists and frame outputs for the time-dependent commands: input files, folders and printf patterns
 //! (`frame.%04d.exr`); output image patterns or a video file.
 
-use crate::video::{is_video, VideoWriter};
+use crate::args::EncoderArg;
+use crate::video::{is_video, Request, VideoPlan, VideoWriter, CONTAINERS};
 use anyhow::{bail, Context, Result};
 use eyeadapt_io::OutputFormat;
 use eyeadapt_model::display::Display;
 use eyeadapt_model::Frame;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// A printf integer conversion in a file name: `%d`, `%4d`, `%04d`.
@@ -90,33 +93,34 @@ pub enum FrameSink {
     },
     /// A video, started at the first frame (its size is known then).
     Video {
-        /// The target file.
-        path: PathBuf,
-        /// Frames per second.
-        fps: f64,
-        /// 10-bit output.
-        ten_bit: bool,
-        /// x264 preset.
-        preset: String,
+        /// The file and its encoder, checked.
+        plan: VideoPlan,
         /// The encoder, once started.
         writer: Option<VideoWriter>,
     },
 }
 
 impl FrameSink {
-    /// The sink for `output`: a video by its extension (encoded with x264 `preset`), else an image pattern (which
-    /// must hold a `%d`).
-    pub fn new(output: &Path, fps: f64, depth: &str, quality: u8, preset: &str) -> Result<Self> {
+    /// The sink for `output`: a video by its extension (its encoder chosen by `encoder` and `preset`, and checked
+    /// to be there), else an image pattern (which must hold a `%d`). Every error is one of usage.
+    pub fn new(
+        output: &Path,
+        fps: f64,
+        depth: &str,
+        quality: u8,
+        encoder: EncoderArg,
+        preset: Option<&str>,
+    ) -> Result<Self> {
         if is_video(output) {
             if depth == "16" {
                 bail!("video output is 8- or 10-bit (--depth 8 or 10)");
             }
-            let (path, ten_bit, preset) = (output.to_owned(), depth == "10", preset.to_owned());
-            return Ok(Self::Video { path, fps, ten_bit, preset, writer: None });
+            let plan = crate::video::plan(output, fps, Request { encoder, ten_bit: depth == "10", preset })?;
+            return Ok(Self::video(plan));
         }
         let name = output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let pattern = Pattern::parse(&name).with_context(|| {
-            format!("{}: give a video file (.mp4, .mkv) or an image pattern such as frame.%04d.png", output.display())
+            format!("{}: give a video file ({CONTAINERS}) or an image pattern such as frame.%04d.png", output.display())
         })?;
         let format = OutputFormat::from_path(Path::new(&pattern.format(0)), depth == "16", quality)
             .with_context(|| format!("{}: unknown image type (use .png .jpg .tif .exr)", output.display()))?;
@@ -125,6 +129,11 @@ impl FrameSink {
         }
         let dir = output.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned();
         Ok(Self::Images { dir, pattern, format })
+    }
+
+    /// The sink for a planned video.
+    pub fn video(plan: VideoPlan) -> Self {
+        Self::Video { plan, writer: None }
     }
 
     /// The path frame `index` would be written to (images only).
@@ -146,9 +155,9 @@ impl FrameSink {
                 let f = *f;
                 eyeadapt_io::write_display_sdr(&self.image_path(index).expect("images"), &frame, display, f)?;
             }
-            Self::Video { path, fps, ten_bit, preset, writer } => {
+            Self::Video { plan, writer } => {
                 if writer.is_none() {
-                    *writer = Some(VideoWriter::start(path, w, h, *fps, *ten_bit, preset)?);
+                    *writer = Some(plan.start(w, h)?);
                 }
                 let sdr = display.frame_to_sdr(frame);
                 writer.as_mut().expect("started").push(w, h, &sdr)?;
@@ -157,13 +166,26 @@ impl FrameSink {
         Ok(())
     }
 
-    /// Finish the output (closes the video).
-    pub fn finish(self) -> Result<()> {
+    /// Finish the output (closes the video); returns the frames in the video, or `None` for images.
+    pub fn finish(self) -> Result<Option<usize>> {
         match self {
-            Self::Video { writer: Some(w), .. } => w.finish(),
-            _ => Ok(()),
+            Self::Video { writer: Some(w), .. } => w.finish().map(Some),
+            Self::Video { writer: None, .. } => Ok(Some(0)),
+            Self::Images { .. } => Ok(None),
         }
     }
+}
+
+/// A progress bar of `len` `things` on stderr when it is a terminal (else hidden).
+pub fn progress(len: usize, things: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len as u64);
+    let template =
+        format!("{{bar:40}} {{pos}}/{{len}} {things}, {{per_sec}} [{{elapsed_precise}}, ETA {{eta_precise}}]");
+    bar.set_style(ProgressStyle::with_template(&template).expect("valid template"));
+    bar
 }
 
 #[cfg(test)]

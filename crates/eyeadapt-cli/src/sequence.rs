@@ -3,14 +3,12 @@
 //! stays that of a few frames whatever the length of the sequence.
 
 use crate::args::{Before, SequenceArgs};
-use crate::frames::{expand, FrameSink};
+use crate::frames::{expand, progress, FrameSink};
 use crate::scene;
 use anyhow::{Context, Result};
 use eyeadapt_model::adapter::PreAdaptation;
 use eyeadapt_model::calibration;
 use eyeadapt_model::{Adapter, Frame};
-use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
 use std::sync::mpsc::sync_channel;
 
 /// Run `sequence`; returns the number of frames written.
@@ -18,8 +16,9 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
     let files = expand(&args.input.inputs)?;
     let op = args.model.operator();
     op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
-    let mut sink = FrameSink::new(&args.output, args.fps, &args.depth, args.quality, &args.preset)
-        .map_err(|e| crate::map::Usage(format!("{e:#}")))?;
+    let mut sink =
+        FrameSink::new(&args.output, args.fps, &args.depth, args.quality, args.encoder, args.preset.as_deref())
+            .map_err(|e| crate::map::Usage(format!("{e:#}")))?;
     for (i, f) in files.iter().enumerate() {
         if sink.image_path(i + 1).is_some_and(|o| o.canonicalize().ok() == f.canonicalize().ok()) {
             return Err(crate::map::Usage(format!("{}: output would overwrite an input", f.display())).into());
@@ -44,18 +43,7 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
         }
         None => {}
     }
-    let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(files.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} frames, {per_sec} [{elapsed_precise}, ETA {eta_precise}]",
-            )
-            .expect("valid template"),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress(files.len(), "frames");
     let input = args.input.clone();
     let display = op.display;
     let written = std::thread::scope(|s| -> Result<usize> {
@@ -107,7 +95,10 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
     })?;
     bar.finish_and_clear();
     if crate::interrupt::requested() {
-        let msg = format!("{written} of {} frames written to {}", files.len(), args.output.display());
+        let msg = match written {
+            0 => "no frame written".to_string(),
+            n => format!("{n} of {} frames written to {}", files.len(), args.output.display()),
+        };
         return Err(crate::interrupt::Interrupted(msg).into());
     }
     Ok(written)

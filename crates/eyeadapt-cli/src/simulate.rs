@@ -2,7 +2,9 @@
 //! as frames, a contact sheet with the times under the frames, and a time-lapse video.
 
 use crate::args::{Before, InputArgs, SimulateArgs};
-use crate::frames::FrameSink;
+use crate::frames::{progress, FrameSink};
+use crate::map::Usage;
+use crate::video::Request;
 use crate::{plot, scene, timing};
 use anyhow::{bail, Context, Result};
 use eyeadapt_model::adapter::PreAdaptation;
@@ -37,8 +39,11 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
     times.sort_by(f64::total_cmp);
     times.dedup();
     if times.is_empty() {
-        return Err(crate::map::Usage("--at needs at least one time".into()).into());
+        return Err(Usage("--at needs at least one time".into()).into());
     }
+    let sheet_format = args.contact_sheet.as_deref().map(SheetFormat::of).transpose()?;
+    let request = Request { encoder: args.encoder, ten_bit: false, preset: None };
+    let video = args.video.as_deref().map(|v| crate::video::plan(v, args.fps, request)).transpose()?;
     let frame_paths: Vec<PathBuf> =
         times.iter().enumerate().map(|(i, &t)| args.output.join(format!("{i:02}_{}.png", timing::label(t)))).collect();
     let extra = [args.contact_sheet.as_deref(), args.video.as_deref()];
@@ -65,36 +70,80 @@ pub fn run(args: &SimulateArgs, overwrite: bool) -> Result<Vec<PathBuf>> {
         .with_context(|| format!("{}: cannot create the folder", args.output.display()))?;
     let mut a = adapter(args, op, filter.as_ref(), &before)?;
     let mut written = Vec::new();
+    let bar = progress(times.len(), "frames");
     for (&t, path) in times.iter().zip(frame_paths) {
         if crate::interrupt::requested() {
-            return Err(crate::interrupt::Interrupted(format!("{} frames written", written.len())).into());
+            bar.finish_and_clear();
+            let msg = format!("{} of {} frames written to {}", written.len(), times.len(), args.output.display());
+            return Err(crate::interrupt::Interrupted(msg).into());
         }
         let frame = a.process(&scene.frame, t)?.display;
         eyeadapt_io::write_display_sdr(&path, &frame, &op.display, eyeadapt_io::SdrFormat::Png8)?;
         written.push(path);
+        bar.inc(1);
     }
-    if let Some(sheet) = &args.contact_sheet {
-        contact_sheet(sheet, &written, &times, (scene.frame.width(), scene.frame.height()))?;
+    bar.finish_and_clear();
+    if let (Some(sheet), Some(format)) = (&args.contact_sheet, sheet_format) {
+        contact_sheet(sheet, format, &written, &times, (scene.frame.width(), scene.frame.height()))?;
     }
-    if let Some(video) = &args.video {
+    if let Some(plan) = video {
+        let path = plan.path().to_owned();
         let mut a = adapter(args, op, filter.as_ref(), &before)?;
-        let mut sink = FrameSink::new(video, args.fps, "8", 90, "veryfast")?;
+        let mut sink = FrameSink::video(plan);
         let step = args.speedup / args.fps;
         let frames = (args.duration / step).floor() as usize + 1;
+        let bar = progress(frames, "video frames");
+        let mut encoded = 0;
         for i in 0..frames {
             if crate::interrupt::requested() {
-                break; // keep the time-lapse so far
+                break; // the time-lapse so far is finished and kept
             }
             let t = i as f64 * step;
             sink.write(i, a.process(&scene.frame, t)?.display, &op.display)?;
+            encoded += 1;
+            bar.inc(1);
         }
+        bar.finish_and_clear();
         sink.finish()?;
+        if crate::interrupt::requested() {
+            let msg = match encoded {
+                0 => format!("{} frames written to {}, no video", written.len(), args.output.display()),
+                n => format!("{n} of {frames} video frames written to {}", path.display()),
+            };
+            return Err(crate::interrupt::Interrupted(msg).into());
+        }
     }
     Ok(written)
 }
 
+/// The file type of a contact sheet, by its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SheetFormat {
+    Png,
+    Jpeg,
+}
+
+impl SheetFormat {
+    fn of(path: &Path) -> std::result::Result<Self, Usage> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("png") => Ok(Self::Png),
+            Some("jpg" | "jpeg") => Ok(Self::Jpeg),
+            _ => Err(Usage(format!("{}: a contact sheet is .png or .jpg", path.display()))),
+        }
+    }
+}
+
+/// JPEG quality of a contact sheet.
+const SHEET_QUALITY: u8 = 90;
+
 /// A grid of the frames with the time after the change under each: an SVG of the PNG frames, rasterised.
-fn contact_sheet(path: &Path, frames: &[PathBuf], times: &[f64], (w, h): (usize, usize)) -> Result<()> {
+fn contact_sheet(
+    path: &Path,
+    format: SheetFormat,
+    frames: &[PathBuf],
+    times: &[f64],
+    (w, h): (usize, usize),
+) -> Result<()> {
     let columns = frames.len().min(4);
     let rows = frames.len().div_ceil(columns);
     let cell_w = 320.0;
@@ -119,7 +168,18 @@ fn contact_sheet(path: &Path, frames: &[PathBuf], times: &[f64], (w, h): (usize,
         ));
     }
     svg.push_str("</svg>");
-    plot::write(path, &plot::png(&svg)?)
+    let png = plot::png(&svg)?;
+    match format {
+        SheetFormat::Png => plot::write(path, &png),
+        SheetFormat::Jpeg => {
+            let rgb = image::load_from_memory_with_format(&png, image::ImageFormat::Png)?.to_rgb8();
+            let mut jpeg = Vec::new();
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, SHEET_QUALITY)
+                .encode_image(&rgb)
+                .context("encoding the contact sheet")?;
+            plot::write(path, &jpeg)
+        }
+    }
 }
 
 /// "1 s", "16 min", "1 min 30 s".

@@ -1,76 +1,213 @@
-//! Video output through an `ffmpeg` child process fed raw RGB frames on a pipe (H.264, 8- or 10-bit, sRGB/BT.709
-//! tags). The file is written under a temporary name beside the target and renamed when ffmpeg has finished, so a
-//! failed or interrupted run never leaves half a video under the target's name.
+//! Video output: display frames to H.264, written under a temporary name beside the target (`.eyeadapt-PID-NAME`)
+//! and moved into place when complete, so a failed or interrupted run never leaves half a video under the target's
+//! name. Memory is one frame's: no raw frame is kept after it is encoded.
+//!
+//! Two encoders, chosen by `--encoder`:
+//! - `embedded`: OpenH264 compiled into the binary ([`h264`]), muxed by the `mp4` crate ([`muxer`]): 8-bit 4:2:0
+//!   H.264 (constrained baseline) in .mp4, the index before the data. Needs nothing installed.
+//! - `ffmpeg`: an `ffmpeg` child fed raw RGB on a pipe ([`ffmpeg`]): x264 at CRF 18 with a `--preset`, 8- or
+//!   10-bit, in .mp4, .mkv or .mov. Needs ffmpeg on the PATH.
+//!
+//! `auto` (the default) is the embedded encoder unless the request needs what only ffmpeg does: 10-bit
+//! (`--depth 10`), a .mkv or .mov container, or an x264 `--preset`. [`plan`] settles the choice, and checks that
+//! ffmpeg is there when it is needed, before any frame is computed.
+//!
+//! Both tag the video as BT.709 primaries and matrix, limited range, sRGB transfer (the frames are sRGB-encoded), and
+//! pad an odd width or height to even by repeating the last column or row.
 
-use anyhow::{bail, Context, Result};
+mod ffmpeg;
+mod h264;
+mod muxer;
+
+use crate::args::EncoderArg;
+use crate::map::Usage;
+use anyhow::{bail, Result};
 use eyeadapt_io::sdr::{quantize16, quantize8};
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Stdio};
+
+/// The containers written, for messages.
+pub const CONTAINERS: &str = ".mp4, .mkv or .mov";
+
+/// The lower-case extension of a path that names a video container this writer produces.
+fn container(path: &Path) -> Option<&'static str> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("mp4") => Some("mp4"),
+        Some("mkv") => Some("mkv"),
+        Some("mov") => Some("mov"),
+        _ => None,
+    }
+}
 
 /// Whether a path names a video container this writer produces.
 pub fn is_video(path: &Path) -> bool {
-    matches!(
-        path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
-        Some("mp4" | "mkv" | "mov")
-    )
+    container(path).is_some()
 }
 
-/// An ffmpeg process encoding frames into a file.
+/// What a command asks of its video.
+#[derive(Clone, Copy, Debug)]
+pub struct Request<'a> {
+    /// `--encoder`.
+    pub encoder: EncoderArg,
+    /// 10 bits per channel (`--depth 10`).
+    pub ten_bit: bool,
+    /// An x264 preset given on the command line.
+    pub preset: Option<&'a str>,
+}
+
+/// The x264 preset when none is given.
+pub const DEFAULT_PRESET: &str = "veryfast";
+
+/// Which encoder writes the video.
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum Encoder {
+    Embedded,
+    Ffmpeg { ten_bit: bool, preset: String },
+}
+
+/// A video output, checked: its container, its encoder, and that the encoder is there.
+#[derive(Clone, Debug)]
+pub struct VideoPlan {
+    target: PathBuf,
+    fps: f64,
+    encoder: Encoder,
+}
+
+/// Check a video output and choose its encoder, before any frame is computed. Every refusal is a usage error: an
+/// unknown container, a request the embedded encoder cannot meet when it was asked for, or ffmpeg needed but not on
+/// the PATH.
+pub fn plan(target: &Path, fps: f64, request: Request<'_>) -> std::result::Result<VideoPlan, Usage> {
+    let Some(ext) = container(target) else {
+        return Err(Usage(format!("{}: unknown video container (use {CONTAINERS})", target.display())));
+    };
+    let mut needs = Vec::new();
+    if request.ten_bit {
+        needs.push("10-bit video (--depth 10)".to_string());
+    }
+    if ext != "mp4" {
+        needs.push(format!("the .{ext} container"));
+    }
+    if let Some(p) = request.preset {
+        needs.push(format!("an x264 preset (--preset {p})"));
+    }
+    let use_ffmpeg = match request.encoder {
+        EncoderArg::Embedded if !needs.is_empty() => {
+            return Err(Usage(format!(
+                "{}: the embedded encoder writes 8-bit H.264 in .mp4; {} needs --encoder ffmpeg (or auto)",
+                target.display(),
+                needs.join(" and ")
+            )));
+        }
+        EncoderArg::Embedded => false,
+        EncoderArg::Ffmpeg => true,
+        EncoderArg::Auto => !needs.is_empty(),
+    };
+    if !use_ffmpeg {
+        return Ok(VideoPlan { target: target.to_owned(), fps, encoder: Encoder::Embedded });
+    }
+    if !ffmpeg::available() {
+        let why = if request.encoder == EncoderArg::Ffmpeg {
+            "--encoder ffmpeg needs ffmpeg".to_string()
+        } else {
+            format!("{} needs ffmpeg", needs.join(" and "))
+        };
+        return Err(Usage(format!(
+            "{}: {why}, which is not on the PATH: install it (Debian: apt-get install ffmpeg), or use the embedded \
+             encoder, which needs nothing installed (--encoder embedded: 8-bit H.264 in .mp4)",
+            target.display()
+        )));
+    }
+    let preset = request.preset.unwrap_or(DEFAULT_PRESET).to_owned();
+    Ok(VideoPlan { target: target.to_owned(), fps, encoder: Encoder::Ffmpeg { ten_bit: request.ten_bit, preset } })
+}
+
+impl VideoPlan {
+    /// The target file.
+    pub fn path(&self) -> &Path {
+        &self.target
+    }
+
+    /// Start writing `width` × `height` frames.
+    pub fn start(&self, width: usize, height: usize) -> Result<VideoWriter> {
+        let temp = temporary(&self.target, "")?;
+        let (w, h) = (width + width % 2, height + height % 2);
+        let backend = match &self.encoder {
+            Encoder::Embedded => Backend::Embedded(Embedded::start(temp, w, h, self.fps)?),
+            Encoder::Ffmpeg { ten_bit, preset } => {
+                Backend::Ffmpeg(ffmpeg::Ffmpeg::start(temp, w, h, self.fps, *ten_bit, preset)?)
+            }
+        };
+        Ok(VideoWriter { backend, target: self.target.clone(), size: (width, height), frames: 0 })
+    }
+}
+
+/// A temporary file beside `target`, named `.eyeadapt-PID-STEM{tag}.EXT`; its folder is created if missing.
+fn temporary(target: &Path, tag: &str) -> Result<PathBuf> {
+    let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if let Err(e) = std::fs::create_dir_all(dir) {
+        bail!("{}: cannot create the folder: {e}", dir.display());
+    }
+    let ext = target.extension().and_then(|e| e.to_str()).unwrap_or("mp4");
+    let stem = target.file_stem().and_then(|s| s.to_str()).unwrap_or("video");
+    Ok(dir.join(format!(".eyeadapt-{}-{stem}{tag}.{ext}", std::process::id())))
+}
+
+/// RGB samples of a `width` × `height` image, padded to even size by repeating the last column and row (4:2:0
+/// chroma covers two by two pixels).
+fn pad_even<T: Copy>(samples: Vec<T>, width: usize, height: usize) -> Vec<T> {
+    if width % 2 == 0 && height % 2 == 0 {
+        return samples;
+    }
+    let row = (width + width % 2) * 3;
+    let mut out = Vec::with_capacity(row * (height + height % 2));
+    for line in samples.chunks_exact(width * 3) {
+        out.extend_from_slice(line);
+        if width % 2 == 1 {
+            out.extend_from_within(out.len() - 3..);
+        }
+    }
+    if height % 2 == 1 {
+        out.extend_from_within(out.len() - row..);
+    }
+    out
+}
+
+enum Backend {
+    Embedded(Embedded),
+    Ffmpeg(ffmpeg::Ffmpeg),
+}
+
+/// The embedded encoder: OpenH264 into an MP4 file.
+struct Embedded {
+    encoder: h264::H264,
+    muxer: muxer::Muxer,
+}
+
+impl Embedded {
+    fn start(temp: PathBuf, width: usize, height: usize, fps: f64) -> Result<Self> {
+        let encoder = h264::H264::new(width, height, fps)?;
+        Ok(Self { encoder, muxer: muxer::Muxer::create(temp, width, height, fps)? })
+    }
+
+    fn push(&mut self, rgb: &[u8]) -> Result<()> {
+        let unit = self.encoder.encode(rgb)?;
+        self.muxer.push(&unit)
+    }
+
+    fn finish(self, target: &Path) -> Result<()> {
+        self.muxer.finish(target)
+    }
+}
+
+/// A video being written. Dropped without [`VideoWriter::finish`] (an error elsewhere), it is abandoned: the encoder
+/// is stopped and the temporary file removed.
 pub struct VideoWriter {
-    child: Option<Child>,
-    stdin: Option<ChildStdin>,
-    temp: PathBuf,
+    backend: Backend,
     target: PathBuf,
     size: (usize, usize),
-    ten_bit: bool,
-    buffer: Vec<u8>,
+    frames: usize,
 }
 
 impl VideoWriter {
-    /// Start ffmpeg for `width` × `height` frames at `fps`, 8 or 10 bits per channel, H.264 with x264 `preset`.
-    pub fn start(target: &Path, width: usize, height: usize, fps: f64, ten_bit: bool, preset: &str) -> Result<Self> {
-        let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))?;
-        let ext = target.extension().and_then(|e| e.to_str()).unwrap_or("mp4");
-        let temp = dir.join(format!(
-            ".eyeadapt-{}-{}.{ext}",
-            std::process::id(),
-            target.file_stem().and_then(|s| s.to_str()).unwrap_or("video")
-        ));
-        let (input_format, output_format) = if ten_bit { ("rgb48le", "yuv420p10le") } else { ("rgb24", "yuv420p") };
-        let mut child = Command::new("ffmpeg")
-            .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", input_format])
-            .args(["-s", &format!("{width}x{height}"), "-framerate", &format!("{fps}"), "-i", "-"])
-            .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-preset", preset, "-crf", "18"])
-            .args(["-pix_fmt", output_format, "-colorspace", "bt709", "-color_primaries", "bt709"])
-            .args(["-color_trc", "iec61966-2-1", "-movflags", "+faststart"])
-            .arg(&temp)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| {
-                if e.kind() == std::io::ErrorKind::NotFound {
-                    anyhow::anyhow!(
-                        "ffmpeg not found: video output needs it on the PATH (Debian: apt-get install ffmpeg)"
-                    )
-                } else {
-                    anyhow::anyhow!("cannot start ffmpeg: {e}")
-                }
-            })?;
-        let stdin = child.stdin.take();
-        Ok(Self {
-            child: Some(child),
-            stdin,
-            temp,
-            target: target.to_owned(),
-            size: (width, height),
-            ten_bit,
-            buffer: Vec::new(),
-        })
-    }
-
     /// Encode one frame of display-relative linear RGB in [0, 1].
     pub fn push(&mut self, width: usize, height: usize, sdr: &[[f32; 3]]) -> Result<()> {
         if (width, height) != self.size {
@@ -81,56 +218,42 @@ impl VideoWriter {
                 self.size.1
             );
         }
-        self.buffer.clear();
-        if self.ten_bit {
-            self.buffer.extend(quantize16(sdr).into_iter().flat_map(u16::to_le_bytes));
-        } else {
-            self.buffer.extend(quantize8(sdr));
-        }
-        let stdin = self.stdin.as_mut().context("ffmpeg input closed")?;
-        if stdin.write_all(&self.buffer).is_err() {
-            return Err(self.failure());
-        }
+        let pushed = match &mut self.backend {
+            Backend::Embedded(e) => e.push(&pad_even(quantize8(sdr), width, height)),
+            Backend::Ffmpeg(f) if f.ten_bit() => {
+                let samples = pad_even(quantize16(sdr), width, height);
+                f.push(&samples.into_iter().flat_map(u16::to_le_bytes).collect::<Vec<u8>>())
+            }
+            Backend::Ffmpeg(f) => f.push(&pad_even(quantize8(sdr), width, height)),
+        };
+        pushed.map_err(|e| e.context(format!("{}: frame {}", self.target.display(), self.frames + 1)))?;
+        self.frames += 1;
         Ok(())
     }
 
-    /// Close ffmpeg's input and wait for it; the error carries what ffmpeg said.
-    fn wait(&mut self) -> Result<()> {
-        self.stdin = None;
-        let child = self.child.take().context("ffmpeg already finished")?;
-        let out = child.wait_with_output().context("waiting for ffmpeg")?;
-        if !out.status.success() {
-            bail!("{}: ffmpeg failed: {}", self.target.display(), String::from_utf8_lossy(&out.stderr).trim());
+    /// Finish the video and move it into place; returns the number of frames in it.
+    pub fn finish(self) -> Result<usize> {
+        let target = self.target.clone();
+        match self.backend {
+            Backend::Embedded(e) => e.finish(&target),
+            Backend::Ffmpeg(f) => f.finish(&target),
         }
-        Ok(())
-    }
-
-    fn failure(&mut self) -> anyhow::Error {
-        let e =
-            self.wait().err().unwrap_or_else(|| anyhow::anyhow!("{}: ffmpeg stopped reading", self.target.display()));
-        let _ = std::fs::remove_file(&self.temp);
-        e
-    }
-
-    /// Close the input, wait for ffmpeg, and move the video into place.
-    pub fn finish(mut self) -> Result<()> {
-        if let Err(e) = self.wait() {
-            let _ = std::fs::remove_file(&self.temp);
-            return Err(e);
-        }
-        std::fs::rename(&self.temp, &self.target)
-            .with_context(|| format!("{}: cannot move the video into place", self.target.display()))
+        .map_err(|e| e.context(format!("{}: finishing the video", target.display())))?;
+        Ok(self.frames)
     }
 }
 
-impl Drop for VideoWriter {
-    /// An unfinished video (an error elsewhere) is abandoned: ffmpeg is stopped and its temporary file removed.
-    fn drop(&mut self) {
-        if let Some(mut child) = self.child.take() {
-            self.stdin = None;
-            let _ = child.kill();
-            let _ = child.wait();
-            let _ = std::fs::remove_file(&self.temp);
-        }
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn odd_sizes_are_padded_by_repeating_the_edge() {
+        // 3 x 1 -> 4 x 2: the last column, then the whole row, repeated.
+        let rgb: Vec<u8> = (1..=9).collect();
+        let padded = pad_even(rgb, 3, 1);
+        assert_eq!(padded, [1, 2, 3, 4, 5, 6, 7, 8, 9, 7, 8, 9, 1, 2, 3, 4, 5, 6, 7, 8, 9, 7, 8, 9]);
+        let even: Vec<u8> = (0..24).collect();
+        assert_eq!(pad_even(even.clone(), 4, 2), even);
     }
 }
