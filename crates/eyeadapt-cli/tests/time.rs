@@ -1,10 +1,10 @@
 //! The time-dependent commands end to end: `sequence`, `simulate`, `validate`.
 
 mod common;
+mod video_check;
 
 use eyeadapt_model::Frame;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn ok(args: &[&str]) -> String {
     let o = common::run(args);
@@ -48,24 +48,26 @@ fn lights_going_off_in_a_made_sequence() {
         assert!(w[1] >= w[0] - 0.01, "and the eye recovers, never darker: {means:?}");
     }
     assert!(means[11] > 1.5 * means[3], "visibly so within 8 s: {means:?}");
-    // The same frames as a folder, into a video.
+    // The same frames as a folder, into a video at the same rate, by the default (embedded) encoder: it holds the
+    // frames, padded to even size, and its pictures follow the PNG frames.
     let video = out.join("room.mp4");
-    ok(&["sequence", frames.to_str().unwrap(), "-o", video.to_str().unwrap(), "--fps", "4", "--depth", "10"]);
-    let probe = Command::new("ffprobe")
-        .args(["-v", "error", "-show_entries", "stream=width,height,nb_frames,pix_fmt", "-of", "csv=p=0"])
-        .arg(&video)
-        .output()
-        .expect("ffprobe (Debian ffmpeg) is installed");
-    let info = String::from_utf8_lossy(&probe.stdout);
-    assert_eq!(
-        info.trim(),
-        format!("{},{},yuv420p10le,12", room.width() + room.width() % 2, room.height() + room.height() % 2)
-    );
-    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
-        .unwrap()
-        .file_name()
-        .to_string_lossy()
-        .starts_with(".eyeadapt")));
+    ok(&["sequence", frames.to_str().unwrap(), "-o", video.to_str().unwrap(), "--fps", "1"]);
+    let (w, h) = (room.width(), room.height());
+    let decoded = video_check::decode(&video, (w, h));
+    assert_eq!((decoded.width, decoded.height, decoded.samples), (w + w % 2, h + h % 2, 12), "{decoded:?}");
+    assert_eq!(decoded.luma.len(), 12, "every frame decodes");
+    for (i, &got) in decoded.luma.iter().enumerate() {
+        let want = video_check::png_luma(&out.join(format!("f.{:04}.png", i + 1)));
+        assert!((got - want).abs() < 1.0, "frame {}: mean Y' {got:.2}, the PNG's {want:.2}", i + 1);
+    }
+    let above_black: Vec<f64> = decoded.luma.iter().map(|y| y - 16.0).collect();
+    assert!(above_black[3] < 0.3 * above_black[2], "dark at the switch: {above_black:?}");
+    assert!(above_black[11] > 1.5 * above_black[3], "recovering: {above_black:?}");
+    if let Some(info) = video_check::ffprobe(&video) {
+        assert_eq!(info, format!("h264,{},{},yuv420p,12", w + w % 2, h + h % 2));
+        assert_eq!(video_check::ffprobe_colour(&video).unwrap(), "tv,bt709,iec61966-2-1,bt709");
+    }
+    assert_eq!(video_check::leftovers(&out), Vec::<String>::new());
 }
 
 #[test]
