@@ -90,8 +90,8 @@ fn ten_bit_video_through_ffmpeg_or_a_clear_refusal_without_it() {
     let (w, h) = EXAMPLE;
     assert_eq!(video_check::ffprobe(&video).unwrap(), format!("h264,{w},{},yuv420p10le,3", h + h % 2));
     assert_eq!(video_check::ffprobe_colour(&video).unwrap(), "tv,bt709,iec61966-2-1,bt709");
-    // 8-bit by x264 and by OpenH264 from the same frames: the same picture, so ffmpeg converts with the BT.709 matrix
-    // that it tags (its default, BT.601, puts the desk's mean Cr some 3 codes off).
+    // 8-bit by x264 and by OpenH264 from the same frame: the same picture, so ffmpeg converts with the BT.709 matrix
+    // that it tags (with its default, BT.601, the desk's mean Cb and Cr are 1 and 1.3 codes off; here within 0.1).
     let (x264, openh264) = (dir.path().join("x264.mp4"), dir.path().join("openh264.mp4"));
     for (out, encoder) in [(&x264, "ffmpeg"), (&openh264, "embedded")] {
         let o = run(&["sequence", e, "-o", out.to_str().unwrap(), "--encoder", encoder]);
@@ -111,7 +111,7 @@ fn ten_bit_video_through_ffmpeg_or_a_clear_refusal_without_it() {
     };
     let (a, b) = (planes(&x264), planes(&openh264));
     for c in 0..3 {
-        assert!((a[c] - b[c]).abs() < 0.75, "plane {c}: x264 {a:?}, OpenH264 {b:?}");
+        assert!((a[c] - b[c]).abs() < 0.3, "plane {c}: x264 {a:?}, OpenH264 {b:?}");
     }
     assert_eq!(names(dir.path()), ["openh264.mp4", "ten.mp4", "x264.mp4"]);
 }
