@@ -131,7 +131,7 @@ impl VideoPlan {
         let temp = temporary(&self.target, "")?;
         let (w, h) = (width + width % 2, height + height % 2);
         let backend = match &self.encoder {
-            Encoder::Embedded => Backend::Embedded(Embedded::start(temp, w, h, self.fps)?),
+            Encoder::Embedded => Backend::Embedded(Box::new(Embedded::start(temp, w, h, self.fps)?)),
             Encoder::Ffmpeg { ten_bit, preset } => {
                 Backend::Ffmpeg(ffmpeg::Ffmpeg::start(temp, w, h, self.fps, *ten_bit, preset)?)
             }
@@ -172,7 +172,8 @@ fn pad_even<T: Copy>(samples: Vec<T>, width: usize, height: usize) -> Vec<T> {
 }
 
 enum Backend {
-    Embedded(Embedded),
+    /// Boxed: OpenH264's state is some kilobytes.
+    Embedded(Box<Embedded>),
     Ffmpeg(ffmpeg::Ffmpeg),
 }
 
