@@ -1,0 +1,165 @@
+//! The repository's corpus `testdata/` (what a clone without `../shared/data` tests on) still holds a readable file
+//! of every reader, codec and layout, the broken files and the sequence the tests need, stays small, and has every
+//! file's source and licence in its `SOURCES.md`.
+
+#[path = "../src/test_data.rs"]
+#[allow(dead_code)]
+mod test_data;
+
+use exr::meta::attribute::LevelMode;
+use exr::meta::{BlockDescription, MetaData};
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+/// Every file under `dir`, sorted.
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(files(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}
+
+/// What each readable file shows of the readers: "exr NONE", "exr tiled", "rgbe flat", "pfm grey", ...
+fn features(path: &Path, image: &eyeadapt_io::HdrImage) -> Vec<String> {
+    let info = &image.info;
+    let mut out = Vec::new();
+    let format = info.format.as_str();
+    if format.starts_with("OpenEXR") {
+        let meta = MetaData::read_from_file(path, false).unwrap();
+        let header = &meta.headers[info.part.unwrap_or(0)];
+        let codec = format!("{:?}", header.compression);
+        let codec = codec.split('(').next().unwrap();
+        out.push(format!("exr {}", if codec == "Uncompressed" { "NONE" } else { codec }));
+        if let BlockDescription::Tiles(tiles) = header.blocks {
+            out.push("exr tiled".into());
+            if tiles.level_mode == LevelMode::MipMap {
+                out.push("exr mip-mapped".into());
+            }
+        }
+        if format.contains("luminance/chroma from Y,RY,BY") {
+            out.push("exr luminance/chroma".into());
+        }
+        if format.ends_with("grey from Y") {
+            out.push("exr Y only".into());
+        }
+        if info.views.len() > 1 && info.parts.len() <= 1 {
+            out.push("exr multi-view".into());
+        }
+        if info.parts.len() > 1 {
+            out.push("exr multi-part".into());
+        }
+    } else if let Some(rest) = format.strip_prefix("Radiance RGBE (") {
+        out.push(format!("rgbe {}", rest.split(',').next().unwrap()));
+    } else if let Some(rest) = format.strip_prefix("PFM (") {
+        let layout = if rest.starts_with("grey") { "grey" } else { "colour" };
+        out.push(format!("pfm {layout}{}", if rest.contains("half") { " half" } else { "" }));
+    }
+    if info.sanitized.nan + info.sanitized.infinite > 0 {
+        out.push("NaN or Inf pixels".into());
+    }
+    out
+}
+
+#[test]
+fn the_corpus_holds_every_reader_codec_and_layout() {
+    let dir = test_data::corpus();
+    let (mut have, mut broken_exr, mut truncated_rgbe) = (BTreeSet::new(), 0, 0);
+    for path in files(&dir) {
+        let name = path.strip_prefix(&dir).unwrap().display().to_string();
+        if name == "SOURCES.md" {
+            continue;
+        }
+        match eyeadapt_io::read(&path, &Default::default()) {
+            Ok(image) => have.extend(features(&path, &image)),
+            Err(e) if name.starts_with("edge/exr_damaged_openexr/") => {
+                assert!(matches!(e.kind, eyeadapt_io::ErrorKind::Invalid(_) | eyeadapt_io::ErrorKind::TooLarge(_)));
+                broken_exr += 1;
+            }
+            Err(e) if name.ends_with(".hdr") && e.to_string().contains("truncated") => truncated_rgbe += 1,
+            Err(_) => {}
+        }
+    }
+    let want = [
+        "rgbe flat",
+        "rgbe RLE",
+        "rgbe old RLE",
+        "pfm colour",
+        "pfm grey",
+        "pfm colour half",
+        "pfm grey half",
+        "exr NONE",
+        "exr RLE",
+        "exr ZIP1",
+        "exr ZIP16",
+        "exr PIZ",
+        "exr PXR24",
+        "exr B44",
+        "exr B44A",
+        "exr DWAA",
+        "exr DWAB",
+        "exr tiled",
+        "exr mip-mapped",
+        "exr luminance/chroma",
+        "exr Y only",
+        "exr multi-view",
+        "exr multi-part",
+        "NaN or Inf pixels",
+    ];
+    let missing: Vec<&str> = want.iter().copied().filter(|w| !have.contains(*w)).collect();
+    assert!(missing.is_empty(), "the corpus has no readable file with: {missing:?} (it has {have:?})");
+    assert!(broken_exr >= 10, "damaged OpenEXR files refused: {broken_exr}");
+    assert!(truncated_rgbe >= 1, "no truncated RGBE file");
+}
+
+#[test]
+fn the_corpus_holds_a_sequence_and_the_files_other_tests_name() {
+    let dir = test_data::corpus();
+    for name in [
+        // The lossy-codec tests' DWAB file and its lossless reference.
+        "stills/exr_codecs/office_comp_dwab_v2.exr",
+        "stills/exr_codecs/office_comp_dwab_piz.exr",
+    ] {
+        assert!(dir.join(name).is_file(), "{name} is missing");
+    }
+    let sequences: Vec<PathBuf> =
+        std::fs::read_dir(dir.join("sequences")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert!(!sequences.is_empty());
+    for s in sequences {
+        let frames = files(&s);
+        assert!(frames.len() >= 4, "{}: {} frames", s.display(), frames.len());
+        let sizes: BTreeSet<(usize, usize)> = frames
+            .iter()
+            .map(|f| eyeadapt_io::read(f, &Default::default()).unwrap().frame)
+            .map(|f| (f.width(), f.height()))
+            .collect();
+        assert_eq!(sizes.len(), 1, "{}: frames of one size", s.display());
+    }
+}
+
+#[test]
+fn the_corpus_is_small_and_every_file_has_its_source() {
+    let dir = test_data::corpus();
+    let all = files(&dir);
+    let bytes: u64 = all.iter().map(|f| std::fs::metadata(f).unwrap().len()).sum();
+    assert!(bytes <= 15 << 20, "the corpus is {:.1} MiB, over 15 MiB", bytes as f64 / f64::from(1 << 20));
+    let sources = std::fs::read_to_string(dir.join("SOURCES.md")).unwrap();
+    let listed: BTreeSet<&str> =
+        sources.lines().filter_map(|l| l.strip_prefix("| ")).filter_map(|l| l.split(" | ").next()).collect();
+    for f in &all {
+        let name = f.file_name().unwrap().to_string_lossy();
+        if name != "SOURCES.md" {
+            assert!(listed.contains(name.as_ref()), "{}: not in testdata/SOURCES.md", f.display());
+        }
+    }
+    let names: BTreeSet<String> = all.iter().map(|f| f.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    for l in listed.iter().filter(|l| !["file", "---"].contains(l)) {
+        assert!(names.contains(*l), "testdata/SOURCES.md lists {l}, which is not in the corpus");
+    }
+}
