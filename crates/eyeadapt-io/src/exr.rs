@@ -658,33 +658,43 @@ pub fn encode<W: Write + Seek>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::PathBuf;
-
-    fn data(p: &str) -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(p)
-    }
+    use crate::test_data::{data, files};
 
     #[test]
     fn block_reader_matches_the_exr_crate_bit_for_bit() {
-        // Every compression, scan lines and tiles (mip- and rip-mapped: the largest level), a multi-part file.
-        let files = ["none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"]
-            .map(|c| format!("stills/exr_codecs/tahoe128_{c}.exr"))
-            .into_iter()
-            .filter(|f| data(f).exists())
-            .chain(["dwaa_v1", "dwab_v2", "rle"].map(|c| format!("stills/exr_codecs/office_comp_{c}.exr")))
-            .chain(
-                ["KernerEnvLatLong.exr", "Bonita.exr", "Garden.exr", "Cannon.exr"]
-                    .map(|f| format!("stills/exr/{f}"))
-                    .into_iter()
-                    .chain(["ColorCodedLevels.exr", "PeriodicPattern.exr"].map(|f| format!("edge/exr_layout/{f}")))
-                    .chain(["edge/exr_multipart_sequence/multipart.0001.exr".to_string()]),
-            );
-        let mut tiled = 0;
-        for f in files {
-            let path = data(&f);
+        // Every compression, scan lines and tiles (mip-mapped: the largest level), a multi-part file; `true` marks
+        // the tiled ones.
+        let corpus = [
+            ("edge/exr_openexr_tests/v1.7.test.planar.exr", false), // NONE
+            ("edge/exr_displaywindow/imagers_cropping_datawindow_differs.exr", false), // RLE
+            ("stills/exr_codecs/office_comp_zips.exr", false),
+            ("stills/exr_codecs/tahoe128_zip.exr", false),
+            ("stills/exr_codecs/office_comp_dwab_piz.exr", false),
+            ("stills/exr_codecs/tahoe128_pxr24.exr", false),
+            ("stills/exr_codecs/tahoe128_b44.exr", false),
+            ("stills/exr_codecs/tahoe128_b44a.exr", false),
+            ("stills/exr_codecs/tahoe128_dwaa.exr", false),
+            ("stills/exr_codecs/tahoe128_dwab.exr", false),
+            ("stills/exr_codecs/office_comp_dwab_v2.exr", false),
+            ("stills/exr/Garden.exr", true),
+            ("edge/exr_layout/ColorCodedLevels.exr", true),
+            ("edge/exr_layout/PeriodicPattern.exr", true),
+            ("edge/exr_layout/oiio_multipart-preview.exr", false),
+        ];
+        let full_only = [
+            ("stills/exr_codecs/office_comp_dwaa_v1.exr", false),
+            ("stills/exr_codecs/office_comp_rle.exr", false),
+            ("stills/exr/KernerEnvLatLong.exr", true),
+            ("stills/exr/Bonita.exr", true),
+            ("stills/exr/Cannon.exr", false),
+            ("edge/exr_multipart_sequence/multipart.0001.exr", false),
+        ];
+        let tiled: Vec<&str> = corpus.iter().chain(&full_only).filter(|f| f.1).map(|f| f.0).collect();
+        let names = |list: &[(&'static str, bool)]| list.iter().map(|f| f.0).collect::<Vec<_>>();
+        for (f, path) in files(&names(&corpus), &names(&full_only)) {
             let select = Select { crop: Crop::Data, ..Default::default() };
             let ours = decode(&path, select, &Limits::default()).unwrap_or_else(|e| panic!("{f}: {e}"));
-            tiled += usize::from(ours.tiled);
+            assert_eq!(ours.tiled, tiled.contains(&f.as_str()), "{f}: tiled");
             let image = read()
                 .no_deep_data()
                 .largest_resolution_level()
@@ -705,7 +715,6 @@ mod tests {
                 );
             }
         }
-        assert!(tiled >= 5, "tiled files covered: {tiled}");
     }
 
     #[test]

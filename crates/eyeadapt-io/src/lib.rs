@@ -26,6 +26,9 @@ mod limits;
 pub mod pfm;
 pub mod rgbe;
 pub mod sdr;
+#[cfg(test)]
+#[allow(dead_code)] // each crate that includes it uses part of it
+mod test_data;
 
 pub use error::{Error, ErrorKind, Result};
 pub use exr::Crop;

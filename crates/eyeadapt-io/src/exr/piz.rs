@@ -3,7 +3,7 @@
 //! 2-D Haar-like wavelet per channel. Ours, not the `exr` crate's, for speed: its Huffman decoder reads a byte at a
 //! time and builds a 16 K-entry table of enum values for every block (a third of the time of a 1080p sequence went
 //! there); this one decodes from a 64-bit window through a 16 K-entry table of plain integers. Its output is the crate's,
-//! bit for bit (tests below, on every PIZ file of `../shared/data`), and a damaged block is an error, never a panic.
+//! bit for bit (tests below, on every PIZ file of the test data), and a damaged block is an error, never a panic.
 
 use crate::error::{invalid, ErrorKind};
 
@@ -430,6 +430,7 @@ fn wavelet_decode<const FOURTEEN: bool>(v: &mut [u16], (nx, ny): (usize, usize),
 
 #[cfg(test)]
 mod tests {
+    use crate::test_data::{data, root};
     use exr::block::chunk::{Chunk, CompressedBlock};
     use exr::block::UncompressedBlock;
     use exr::meta::MetaData;
@@ -471,7 +472,7 @@ mod tests {
     #[test]
     fn every_piz_block_of_the_data_decodes_as_the_exr_crate_decodes_it() {
         let mut files = Vec::new();
-        exr_files(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"), &mut files);
+        exr_files(&root().dir, &mut files);
         files.sort();
         let (mut blocks, mut with_files, mut bytes) = (0, 0, 0);
         for f in &files {
@@ -491,9 +492,10 @@ mod tests {
                 }
             }
         }
-        // Measured: 619 blocks (81 MB decoded) in 43 files.
-        assert!(with_files >= 40 && blocks >= 600, "{blocks} PIZ blocks in {with_files} files");
-        assert!(bytes > 50 << 20, "{bytes} bytes");
+        // Measured: on the full data 619 blocks (81 MB decoded) in 43 files; on the corpus 153 blocks (13 MB) in 14 files.
+        let (min_files, min_blocks, min_bytes) = if root().full { (40, 600, 50 << 20) } else { (12, 140, 12 << 20) };
+        assert!(with_files >= min_files && blocks >= min_blocks, "{blocks} PIZ blocks in {with_files} files");
+        assert!(bytes > min_bytes, "{bytes} bytes");
     }
 
     #[test]
@@ -554,8 +556,7 @@ mod tests {
 
     #[test]
     fn damaged_piz_blocks_are_errors_not_panics() {
-        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../../shared/data/stills/exr_codecs/office_comp_piz.exr");
+        let path = data("stills/exr_codecs/office_comp_dwab_piz.exr");
         let (meta, chunks) = piz_chunks(&path).expect("a PIZ file");
         let mut seed = 7u64;
         let (mut refused, mut tries) = (0, 0);
@@ -580,7 +581,7 @@ mod tests {
                 refused += usize::from(super::super::decompress_chunk(c, &meta).is_err());
             }
         }
-        // Measured: 1,397 of 1,664 refused.
+        // Measured: 1,417 of 1,664 refused.
         assert!(refused > tries / 2, "{refused} of {tries} damaged blocks refused");
     }
 }

@@ -353,12 +353,7 @@ pub(super) fn read(path: &Path, meta: &MetaData, part: usize, wanted: &[usize]) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::PathBuf;
-
-    /// `../shared/data` beside the checkout, as the CLI tests find it.
-    fn data(p: &str) -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data").join(p)
-    }
+    use crate::test_data::{data, files};
 
     fn read_all(path: &Path) -> Result<Vec<Samples>, ErrorKind> {
         let meta = MetaData::read_from_file(path, false).map_err(super::super::exr_error)?;
@@ -370,12 +365,22 @@ mod tests {
     fn matches_the_exr_crate_bit_for_bit_on_every_compression() {
         // Full-resolution files, which both readers decode: the same chunks through our offset walk, block layout
         // and B44 decoder, and through the crate's reader.
-        let files = ["none", "rle", "zips", "zip", "piz", "dwaa_v1", "dwab_v1"]
-            .map(|c| format!("stills/exr_codecs/office_comp_{c}.exr"))
-            .into_iter()
-            .chain(["b44", "b44a", "pxr24"].map(|c| format!("stills/exr_codecs/tahoe128_{c}.exr")));
-        for f in files {
-            let path = data(&f);
+        let corpus = [
+            "edge/exr_openexr_tests/v1.7.test.planar.exr", // NONE, a FLOAT channel, an offset data window
+            "edge/exr_displaywindow/imagers_cropping_datawindow_differs.exr", // RLE, FLOAT
+            "stills/exr_codecs/office_comp_zips.exr",
+            "stills/exr_codecs/tahoe128_zip.exr",
+            "stills/exr_codecs/office_comp_dwab_piz.exr",
+            "stills/exr_codecs/tahoe128_dwaa.exr",
+            "stills/exr_codecs/office_comp_dwab_v2.exr",
+            "stills/exr_codecs/tahoe128_b44.exr",
+            "stills/exr_codecs/tahoe128_b44a.exr",
+            "stills/exr_codecs/tahoe128_pxr24.exr",
+        ];
+        let full_only = ["none", "rle", "zips", "zip", "piz", "dwaa_v1", "dwab_v1"]
+            .map(|c| format!("stills/exr_codecs/office_comp_{c}.exr"));
+        let full_only: Vec<&str> = full_only.iter().map(String::as_str).collect();
+        for (f, path) in files(&corpus, &full_only) {
             let ours = read_all(&path).unwrap_or_else(|e| panic!("{f}: {e}"));
             use exr::prelude::*;
             let image = read()
@@ -397,9 +402,15 @@ mod tests {
 
     #[test]
     fn damaged_luminance_chroma_files_give_errors_not_panics() {
+        // A cut file is an error, through this reader and through `read`, whose message names the file. A flipped
+        // bit in pixel data may decode to other pixels, of the original's channels and sizes; in headers, offset
+        // tables and code tables it is an error.
         let dir = tempfile::tempdir().unwrap();
-        for name in ["edge/exr_layout/Rec709_YC.exr", "stills/exr_codecs/office_comp_b44.exr"] {
-            let good = std::fs::read(data(name)).unwrap();
+        let corpus = ["edge/exr_layout/Rec709_YC.exr", "stills/exr_codecs/tahoe128_b44.exr"];
+        for (name, good_path) in files(&corpus, &["stills/exr_codecs/office_comp_b44.exr"]) {
+            let good = std::fs::read(good_path).unwrap();
+            let shape = |s: &[Samples]| s.iter().map(|c| (c.width, c.height)).collect::<Vec<_>>();
+            let good_shape = shape(&read_all(&data(&name)).unwrap());
             let path = dir.path().join("damaged.exr");
             let mut seed = 0x2545_f491_4f6c_dd1du64;
             let mut next = || {
@@ -408,6 +419,7 @@ mod tests {
                 seed ^= seed << 17;
                 seed
             };
+            let (mut flips, mut refused) = (0, 0);
             for k in 0..48 {
                 let mut bytes = good.clone();
                 if k < 16 {
@@ -419,8 +431,35 @@ mod tests {
                     }
                 }
                 std::fs::write(&path, &bytes).unwrap();
-                // A flipped bit in pixel data may decode to other pixels; anything else must be an error.
-                let _ = read_all(&path);
+                let ours = read_all(&path);
+                if k < 16 {
+                    assert!(ours.is_err(), "{name} cut to {} bytes: read", bytes.len());
+                    let e = crate::read(&path, &Default::default()).expect_err("a cut file");
+                    assert!(e.to_string().contains("damaged.exr"), "{name} cut to {} bytes: {e}", bytes.len());
+                    continue;
+                }
+                flips += 1;
+                match ours {
+                    Ok(s) => assert_eq!(shape(&s), good_shape, "{name}, flip {k}: decoded to other channels"),
+                    Err(_) => refused += 1,
+                }
+            }
+            // Measured: Rec709_YC (PIZ) 17 of 32 refused, the B44 files 0-1 (B44 stores samples, not codes).
+            println!("{name}: {refused} of {flips} bit flips refused");
+            // The offset table, damaged as the reader must notice: a chunk past the end, a chunk listed twice.
+            let chunks = MetaData::read_from_file(data(&name), false).unwrap().headers[0].chunk_count;
+            let entry = |b: &[u8], p: usize| u64::from_le_bytes(b[p..p + 8].try_into().unwrap());
+            let table = (8..good.len() - 8)
+                .find(|&p| entry(&good, p) == (p + 8 * chunks) as u64)
+                .expect("an offset table followed by its chunks");
+            for (j, offset, why) in
+                [(1, good.len() as u64, "outside the file"), (chunks - 1, entry(&good, table), "comes twice")]
+            {
+                let mut bytes = good.clone();
+                bytes[table + 8 * j..table + 8 * j + 8].copy_from_slice(&offset.to_le_bytes());
+                std::fs::write(&path, &bytes).unwrap();
+                let e = read_all(&path).expect_err("a damaged offset table");
+                assert!(matches!(e, ErrorKind::Invalid(_)) && e.to_string().contains(why), "{name}: entry {j}: {e}");
             }
         }
     }
