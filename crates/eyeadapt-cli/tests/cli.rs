@@ -1,4 +1,4 @@
-//! The `eyeadapt` binary end to end, on the real files of `../shared/data` and the bundled example.
+//! The `eyeadapt` binary end to end, on the real files of the test data (`common::root`) and the bundled example.
 
 mod common;
 
@@ -32,7 +32,7 @@ fn saturation(img: &image::RgbImage) -> f64 {
 }
 
 #[test]
-fn maps_every_still_of_the_shared_data() {
+fn maps_every_still_of_the_data() {
     let out = tempfile::tempdir().unwrap();
     let stills = common::stills();
     let mut args = vec!["map".to_string(), "--out-dir".into(), out.path().display().to_string()];
@@ -119,9 +119,12 @@ fn usage_errors_exit_2_and_write_nothing() {
     assert_eq!(o.status.code(), Some(2));
     let o = run(&["map", copy.to_str().unwrap(), ex.to_str().unwrap(), "-o", "x.png"]);
     assert_eq!(o.status.code(), Some(2));
+    // `=`: the value reaches the model's check (as two words clap would take -5 for an unknown flag).
     let o =
-        run(&["map", copy.to_str().unwrap(), "-o", dir.path().join("y.png").to_str().unwrap(), "--display-peak", "-5"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        run(&["map", copy.to_str().unwrap(), "-o", dir.path().join("y.png").to_str().unwrap(), "--display-peak=-5"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("display peak") && err.contains("-5") && !err.contains("unexpected argument"), "{err}");
     assert!(!dir.path().join("y.png").exists());
     let o = run(&["--help"]);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("Examples:"));
@@ -147,44 +150,64 @@ fn a_broken_file_is_reported_and_the_batch_goes_on() {
 
 #[test]
 fn info_reports_calibration_in_precedence_order() {
-    let data = common::data_dir().join("stills");
-    let tree = data.join("exr/Tree.exr");
     let json = |args: &[&str]| -> serde_json::Value {
         let o = run(args);
         assert!(o.status.success(), "{}", stderr(&o));
         serde_json::from_slice(&o.stdout).unwrap()
     };
-    let v = json(&["info", "--json", tree.to_str().unwrap(), data.join("rgbe/belgium.hdr").to_str().unwrap()]);
+    // An EXR with a whiteLuminance attribute and an RGBE with an EXPOSURE line, made from a corpus file: the corpus
+    // holds no small file with either.
+    let dir = tempfile::tempdir().unwrap();
+    let plain = common::data("stills/rgbe/imagers_image1_128x85.hdr");
+    let white = dir.path().join("white.exr");
+    let frame = eyeadapt_io::read(&plain, &Default::default()).unwrap().frame;
+    eyeadapt_io::write_exr(&white, &frame, Some(50.0)).unwrap();
+    let exposed = dir.path().join("exposed.hdr");
+    let rgbe = std::fs::read(&plain).unwrap();
+    let at = rgbe.windows(2).position(|w| w == b"\n\n").unwrap() + 1;
+    std::fs::write(&exposed, [&rgbe[..at], b"EXPOSURE=4\n", &rgbe[at..]].concat()).unwrap();
+    let (white, exposed) = (white.to_str().unwrap(), exposed.to_str().unwrap());
+    let v = json(&["info", "--json", white, exposed]);
     assert_eq!(v[0]["calibration"], "EXR whiteLuminance attribute");
+    assert_eq!(v[0]["scale_cd_m2_per_unit"], 50.0);
     assert_eq!(v[1]["calibration"], "RGBE EXPOSURE header (179 / exposure)");
-    let f = v[0]["fraction_scotopic"].as_f64().unwrap()
-        + v[0]["fraction_mesopic"].as_f64().unwrap()
-        + v[0]["fraction_photopic"].as_f64().unwrap();
-    assert!((f - 1.0).abs() < 1e-5);
-    assert!(v[0]["dynamic_range_stops"].as_f64().unwrap() > 10.0);
-    let v = json(&["info", "--json", "--scale", "2", tree.to_str().unwrap()]);
+    assert_eq!(v[1]["scale_cd_m2_per_unit"], 179.0 / 4.0);
+    let v = json(&["info", "--json", "--scale", "2", white]);
     assert_eq!((v[0]["calibration"].as_str(), v[0]["scale_cd_m2_per_unit"].as_f64()), (Some("--scale"), Some(2.0)));
-    let v = json(&["info", "--json", "--scene-luminance", "100", tree.to_str().unwrap()]);
+    let v = json(&["info", "--json", "--scene-luminance", "100", white]);
     assert!((v[0]["log_average"].as_f64().unwrap() - 100.0).abs() < 0.5, "{}", v[0]["log_average"]);
-    let v = json(&["info", "--json", data.join("rgbe/cornell_box.hdr").to_str().unwrap()]);
+    let v = json(&["info", "--json", plain.to_str().unwrap()]);
     assert_eq!(v[0]["calibration"], "default (Radiance's 179 lm/W)");
     assert_eq!(v[0]["scale_cd_m2_per_unit"], 179.0);
+    // The same from files that real tools wrote: Tree.exr (OpenEXR), belgium.hdr (Radiance).
+    if common::full("stills/exr/Tree.exr, stills/rgbe/belgium.hdr") {
+        let (tree, belgium) = (common::data("stills/exr/Tree.exr"), common::data("stills/rgbe/belgium.hdr"));
+        let v = json(&["info", "--json", tree.to_str().unwrap(), belgium.to_str().unwrap()]);
+        assert_eq!(v[0]["calibration"], "EXR whiteLuminance attribute");
+        assert_eq!(v[1]["calibration"], "RGBE EXPOSURE header (179 / exposure)");
+        let f = v[0]["fraction_scotopic"].as_f64().unwrap()
+            + v[0]["fraction_mesopic"].as_f64().unwrap()
+            + v[0]["fraction_photopic"].as_f64().unwrap();
+        assert!((f - 1.0).abs() < 1e-5);
+        assert!(v[0]["dynamic_range_stops"].as_f64().unwrap() > 10.0);
+    }
 }
 
 #[test]
 fn dark_scene_is_desaturated_and_a_bright_one_keeps_its_colour() {
-    let carrots = common::data_dir().join("stills/exr/Carrots.exr");
     let dir = tempfile::tempdir().unwrap();
-    let sat = |lum: &str| {
-        let out = dir.path().join(format!("c{lum}.png"));
-        let o = run(&["map", carrots.to_str().unwrap(), "-o", out.to_str().unwrap(), "--scene-luminance", lum]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        saturation(&rgb8(&out))
-    };
-    let (night, dusk, day) = (sat("0.005"), sat("0.5"), sat("500"));
-    assert!(day > 0.3, "daylight keeps colour: {day}");
-    assert!(night < 0.05, "at 0.005 cd/m² only rods see: {night}");
-    assert!(night < dusk && dusk < day, "{night} {dusk} {day}");
+    for (name, path) in common::files(&["stills/exr_codecs/tahoe128_zip.exr"], &["stills/exr/Carrots.exr"]) {
+        let sat = |lum: &str| {
+            let out = dir.path().join(format!("{}.{lum}.png", path.file_stem().unwrap().to_string_lossy()));
+            let o = run(&["map", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--scene-luminance", lum]);
+            assert!(o.status.success(), "{name}: {}", stderr(&o));
+            saturation(&rgb8(&out))
+        };
+        let (night, dusk, day) = (sat("0.005"), sat("0.5"), sat("500"));
+        assert!(day > 0.3, "{name}: daylight keeps colour: {day}");
+        assert!(night < 0.05, "{name}: at 0.005 cd/m² only rods see: {night}");
+        assert!(night < dusk && dusk < day, "{name}: {night} {dusk} {day}");
+    }
 }
 
 #[test]
@@ -238,7 +261,8 @@ fn header_sizes_over_the_limit_are_refused_before_allocating() {
 
 #[test]
 fn a_batch_killed_at_any_point_leaves_only_complete_outputs() {
-    let stills = common::readable_stills(12);
+    let inputs = tempfile::tempdir().unwrap();
+    let stills = common::batch(12, inputs.path());
     for delay_ms in [150u64, 400, 900] {
         let dir = tempfile::tempdir().unwrap();
         let mut args = vec!["map".to_string(), "--out-dir".into(), dir.path().display().to_string()];
@@ -277,12 +301,23 @@ fn existing_outputs_are_kept_unless_overwrite_is_given() {
 
 #[test]
 fn ctrl_c_stops_a_batch_after_the_current_file_and_says_what_was_written() {
-    let dir = tempfile::tempdir().unwrap();
-    let stills = common::readable_stills(20);
+    let (dir, inputs) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let stills = common::batch(20, inputs.path());
     let mut args = vec!["map".to_string(), "--out-dir".into(), dir.path().display().to_string()];
     args.extend(stills);
     let child = Command::new(common::bin()).args(&args).stderr(std::process::Stdio::piped()).spawn().unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(700));
+    // Once the first output is there: the batch is under way, whatever the machine's speed and the files' sizes.
+    let started = std::time::Instant::now();
+    let outputs = || {
+        std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter(|e| !e.as_ref().unwrap().file_name().to_string_lossy().starts_with('.'))
+            .count()
+    };
+    while outputs() == 0 {
+        assert!(started.elapsed().as_secs() < 60, "no output after 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     let sent = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     assert!(sent.success());
     let out = child.wait_with_output().unwrap();
@@ -305,7 +340,8 @@ fn ctrl_c_stops_a_batch_after_the_current_file_and_says_what_was_written() {
 #[test]
 fn info_into_a_closed_pipe_ends_quietly() {
     use std::io::{BufRead, BufReader};
-    let stills = common::readable_stills(12);
+    let inputs = tempfile::tempdir().unwrap();
+    let stills = common::batch(12, inputs.path());
     let mut child = Command::new(common::bin())
         .arg("info")
         .args(&stills)

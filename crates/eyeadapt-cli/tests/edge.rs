@@ -1,4 +1,4 @@
-//! Every file of `../shared/data/edge` (OpenEXR's damaged-file corpus, tinyexr's fuzz regressions, RGBE and PFM
+//! Every file of the test data's `edge/` (OpenEXR's damaged-file corpus, tinyexr's fuzz regressions, RGBE and PFM
 //! variants, NaN/Inf, odd sizes): `map` and `info` each end within 10 s with either a valid output or a one-line
 //! error that names the file, exit code 1, and never a panic.
 
@@ -43,7 +43,9 @@ fn every_edge_file_gives_an_output_or_a_clear_error() {
     let mut all = Vec::new();
     files(&common::data_dir().join("edge"), &mut all);
     all.sort();
-    assert!(all.len() >= 300, "the edge corpus is there: {} files", all.len());
+    // The full data's 328 files, or the corpus's selection of them.
+    let (min_files, min_outputs) = if common::root().full { (300, 80) } else { (80, 30) };
+    assert!(all.len() >= min_files, "the edge files are there: {} files", all.len());
     let out_dir = tempfile::tempdir().unwrap();
     let out = out_dir.path().join("out.png");
     let (mut outputs, mut errors) = (0, 0);
@@ -74,5 +76,6 @@ fn every_edge_file_gives_an_output_or_a_clear_error() {
         }
     }
     println!("{} files: {outputs} mapped, {errors} clear errors", all.len());
-    assert!(outputs >= 80, "most valid files still map: {outputs}");
+    assert!(outputs >= min_outputs, "most valid files still map: {outputs}");
+    assert!(errors >= all.len() / 4, "the damaged files are refused: {errors}");
 }

@@ -17,7 +17,7 @@ fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
     println!("{:<34} {:>9} {:>6} {:>6} {:>8}", "file", "size", "p99", "max", "mean");
     for path in common::stills() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let codec_copy = (name.starts_with("office_comp_") && name != "office_comp_piz.exr")
+        let codec_copy = (name.starts_with("office_comp_") && name != "office_comp_dwab_piz.exr")
             || (name.starts_with("tahoe128_") && name != "tahoe128_zip.exr");
         if codec_copy {
             continue; // codec copies of one photograph: one of each is enough

@@ -1,5 +1,5 @@
-//! Readers on the unusual files of `../shared/data`: orientations, PFM variants, windows, multi-part, luminance/chroma,
-//! multi-view (through the library and, for views, the binary).
+//! Readers on the unusual files of the test data (`common::root`): orientations, PFM variants, windows, multi-part,
+//! luminance/chroma, multi-view (through the library and, for views, the binary).
 
 mod common;
 
@@ -12,6 +12,9 @@ fn edge(p: &str) -> PathBuf {
 
 #[test]
 fn rgbe_orientations_follow_radiance() {
+    if !common::full("edge/rgbe/kde_orientation1-8.hdr") {
+        return; // 2.4 MB; `eyeadapt_io::rgbe`'s unit tests cover the eight orientations on made files
+    }
     // KDE's test set stores one picture in all eight resolution strings. The four row-major ones must decode to the
     // same pixels. For the column-major ones Radiance's pix2loc (ray/src/common/resolu.c) puts position 0 of a
     // "+Y" scanline at the bottom; KDE's files were written with it at the top, so under Radiance's rule they decode
@@ -47,10 +50,14 @@ fn pfm_variants_agree() {
     assert!(worst < 1e-2, "half-float copy within 1% (a layout or byte-order bug gives O(1)): {worst}");
     let grey = load("kde_testcard_gray.pfm");
     assert!(grey.info.format.contains("grey") && grey.frame.pixels().iter().all(|p| p[0] == p[1] && p[1] == p[2]));
-    let little = load("oiio_test-2.pfm");
-    let big = load("oiio_test-3.pfm");
-    assert!(little.info.format.contains("little") && big.info.format.contains("big"));
+    assert!(rgb.info.format.contains("little"));
     assert_eq!(load("kde_comment_gray_half.phm").frame.width(), 256);
+    // Big-endian: only the full data has a file (`eyeadapt_io::pfm`'s unit tests cover both byte orders).
+    if common::full("edge/pfm/oiio_test-2.pfm, oiio_test-3.pfm") {
+        let little = load("oiio_test-2.pfm");
+        let big = load("oiio_test-3.pfm");
+        assert!(little.info.format.contains("little") && big.info.format.contains("big"));
+    }
 }
 
 #[test]
@@ -68,6 +75,18 @@ fn exr_data_window_inside_the_display_window() {
 
 #[test]
 fn exr_multipart_lists_parts_and_selects_by_name() {
+    let path = edge("exr_layout/oiio_multipart-preview.exr");
+    let first = read(&path, &ReadOptions::default()).unwrap();
+    assert_eq!(first.info.parts, ["with-preview", "part2"]);
+    assert_eq!(first.info.part, Some(0));
+    let second = read(&path, &ReadOptions { part: Some("part2".into()), ..Default::default() }).unwrap();
+    assert_eq!(second.info.part, Some(1));
+    assert_ne!(second.frame, first.frame, "the two parts differ");
+    let err = read(&path, &ReadOptions { part: Some("nope".into()), ..Default::default() }).unwrap_err();
+    assert!(err.to_string().contains("no part named 'nope'"), "{err}");
+    if !common::full("edge/exr_multipart_sequence/multipart.0001.exr") {
+        return;
+    }
     let path = edge("exr_multipart_sequence/multipart.0001.exr");
     let first = read(&path, &ReadOptions::default()).unwrap();
     assert_eq!(first.info.parts.len(), 10);
@@ -75,28 +94,39 @@ fn exr_multipart_lists_parts_and_selects_by_name() {
     let left = read(&path, &ReadOptions { part: Some("rgba_left".into()), ..Default::default() }).unwrap();
     assert_eq!(left.info.parts[left.info.part.unwrap()], "rgba_left");
     assert_ne!(left.frame, first.frame, "the two views differ");
-    let err = read(&path, &ReadOptions { part: Some("nope".into()), ..Default::default() }).unwrap_err();
-    assert!(err.to_string().contains("no part named 'nope'"), "{err}");
 }
 
-/// The luminance/chroma files of the shared data, with the FNV-1a 64 hash of the data-window RGB (f32 bits,
+/// The luminance/chroma files of the test data, with the FNV-1a 64 hash of the data-window RGB (f32 bits,
 /// little-endian, row-major) that OpenEXR 3.1.5's `RgbaInputFile` gives for each (Debian's libopenexr-dev, read
-/// into an `Rgba` frame buffer and widened to f32).
-const LUMINANCE_CHROMA: [(&str, u64); 7] = [
+/// into an `Rgba` frame buffer and widened to f32): those of the corpus, then those only the full data holds.
+const LUMINANCE_CHROMA: [(&str, u64); 2] =
+    [("edge/exr_layout/Rec709_YC.exr", 0x73ae_7c27_61b5_a9b6), ("edge/exr_layout/XYZ_YC.exr", 0xa07a_2fbc_2dc7_15f5)];
+const LUMINANCE_CHROMA_FULL: [(&str, u64); 5] = [
     ("stills/exr/StarField.exr", 0x84ad_e934_34bd_98c2),
     ("stills/exr/MtTamNorth.exr", 0xcd2a_8b1b_0efd_e6bc),
     ("stills/exr/CrissyField.exr", 0xd24f_4744_c8ea_5444),
     ("stills/exr/Flowers.exr", 0x3186_2750_4868_8fff),
     ("stills/exr_codecs/office_comp_b44.exr", 0x160f_ca81_3488_c7c2),
-    ("edge/exr_layout/Rec709_YC.exr", 0x73ae_7c27_61b5_a9b6),
-    ("edge/exr_layout/XYZ_YC.exr", 0xa07a_2fbc_2dc7_15f5),
 ];
+
+/// The luminance/chroma files of the data root, with their hashes.
+fn luminance_chroma() -> Vec<(String, PathBuf, u64)> {
+    let names = |l: &[(&'static str, u64)]| l.iter().map(|f| f.0).collect::<Vec<_>>();
+    let all: Vec<(&str, u64)> = LUMINANCE_CHROMA.iter().chain(&LUMINANCE_CHROMA_FULL).copied().collect();
+    common::files(&names(&LUMINANCE_CHROMA), &names(&LUMINANCE_CHROMA_FULL))
+        .into_iter()
+        .map(|(name, path)| {
+            let hash = all.iter().find(|f| f.0 == name).unwrap().1;
+            (name, path, hash)
+        })
+        .collect()
+}
 
 #[test]
 fn luminance_chroma_reads_as_openexr_reads_it_bit_for_bit() {
-    for (name, expected) in LUMINANCE_CHROMA {
+    for (name, path, expected) in luminance_chroma() {
         let select = eyeadapt_io::exr::Select { crop: Crop::Data, ..Default::default() };
-        let e = eyeadapt_io::exr::decode(&common::data_dir().join(name), select, &Default::default()).unwrap();
+        let e = eyeadapt_io::exr::decode(&path, select, &Default::default()).unwrap();
         assert!(e.luminance_chroma, "{name}");
         let hash = e
             .pixels
@@ -139,12 +169,16 @@ fn luminance_chroma_copies_agree_with_their_rgb_originals() {
     // (0.033, 0.285), (0.033, 0.284), (0.038, 0.255). Luminance differs by half rounding (and B44's loss in the
     // third pair); chroma by the 2x2 subsampling, most at colour edges. Grey in place of the chroma would be off by
     // 0.43-0.79 on average (checked below), so the bounds say the chroma is there and in the right place.
-    let load = |p: &str| read(&common::data_dir().join(p), &ReadOptions::default()).unwrap().frame;
-    for (yc, rgb, luminance, chroma) in [
+    let load = |p: &str| read(&common::data(p), &ReadOptions::default()).unwrap().frame;
+    let mut pairs = vec![
         ("edge/exr_layout/Rec709_YC.exr", "edge/exr_layout/Rec709.exr", (0.002, 0.005), (0.04, 0.33)),
         ("edge/exr_layout/XYZ_YC.exr", "edge/exr_layout/XYZ.exr", (0.002, 0.005), (0.04, 0.33)),
-        ("stills/exr_codecs/office_comp_b44.exr", "stills/exr_codecs/office_comp_piz.exr", (0.005, 0.04), (0.045, 0.3)),
-    ] {
+    ];
+    if common::full("stills/exr_codecs/office_comp_b44.exr against office_comp_piz.exr") {
+        let b44 = ("stills/exr_codecs/office_comp_b44.exr", "stills/exr_codecs/office_comp_piz.exr");
+        pairs.push((b44.0, b44.1, (0.005, 0.04), (0.045, 0.3)));
+    }
+    for (yc, rgb, luminance, chroma) in pairs {
         let (test, reference) = (load(yc), load(rgb));
         let [l, c] = yc_errors(&test, &reference);
         println!("{yc}: luminance mean {:.5} p99 {:.5}, chroma mean {:.4} p99 {:.4}", l.0, l.1, c.0, c.1);
@@ -162,7 +196,7 @@ fn luminance_chroma_copies_agree_with_their_rgb_originals() {
 fn xyz_chromaticities_are_read_as_cie_xyz() {
     // XYZ.exr holds Rec709.exr's picture as CIE XYZ (chromaticities (1,0), (0,1), (0,0)); converted without a
     // white adaptation they agree to half precision. Measured: luminance (0.00018, 0.00043), chroma (0.0007, 0.0024).
-    let load = |p: &str| read(&common::data_dir().join(p), &ReadOptions::default()).unwrap();
+    let load = |p: &str| read(&common::data(p), &ReadOptions::default()).unwrap();
     let (xyz, rec709) = (load("edge/exr_layout/XYZ.exr"), load("edge/exr_layout/Rec709.exr"));
     assert!(xyz.info.primaries_source.contains("CIE XYZ"), "{}", xyz.info.primaries_source);
     let [l, c] = yc_errors(&xyz.frame, &rec709.frame);
@@ -171,8 +205,8 @@ fn xyz_chromaticities_are_read_as_cie_xyz() {
 
 #[test]
 fn luminance_chroma_stills_decode_to_plausible_colour_pictures() {
-    for (name, _) in LUMINANCE_CHROMA {
-        let image = read(&common::data_dir().join(name), &ReadOptions::default()).unwrap();
+    for (name, path, _) in luminance_chroma() {
+        let image = read(&path, &ReadOptions::default()).unwrap();
         let px = image.frame.pixels();
         assert!(image.info.format.contains("luminance/chroma from Y,RY,BY"), "{name}: {}", image.info.format);
         assert_eq!(image.info.sanitized.total(), 0, "{name}: no NaN, Inf or negative samples");
@@ -202,7 +236,7 @@ fn exr_view(path: &std::path::Path, view: Option<&str>) -> eyeadapt_io::Result<e
 
 #[test]
 fn exr_single_part_views_follow_the_multiview_attribute() {
-    let stills = common::data_dir().join("stills/exr");
+    let stills = common::data("stills/exr");
     // Fog.exr: multiView [left, right]; Y belongs to the default view (the first), right.Y to the other.
     let fog = stills.join("Fog.exr");
     let left = exr_view(&fog, None).unwrap();
@@ -214,6 +248,9 @@ fn exr_single_part_views_follow_the_multiview_attribute() {
     assert!(right.info.format.ends_with("grey from right.Y"), "{}", right.info.format);
     assert_ne!(left.frame, right.frame, "two eyes, two pictures");
     assert_eq!(exr_view(&fog, Some("left")).unwrap().frame, left.frame);
+    if !common::full("stills/exr/Adjuster.exr, sequences/beachball_singlepart/singlepart.0001.exr") {
+        return;
+    }
     // Adjuster.exr: [center, left, right], unprefixed R, G, B in the center view.
     let adjuster = stills.join("Adjuster.exr");
     let frames: Vec<_> = [None, Some("center"), Some("left"), Some("right")]
@@ -224,7 +261,7 @@ fn exr_single_part_views_follow_the_multiview_attribute() {
     assert_eq!(frames[0], frames[1], "the default view is the first");
     assert!(frames[1].1 != frames[2].1 && frames[2].1 != frames[3].1, "three different pictures");
     // The beachball sequence: [right, left]; left.R, forward.left.u ... belong to left, disparityL.x to no view.
-    let beachball = common::data_dir().join("sequences/beachball_singlepart/singlepart.0001.exr");
+    let beachball = common::data("sequences/beachball_singlepart/singlepart.0001.exr");
     let b = exr_view(&beachball, Some("left")).unwrap();
     assert_eq!((b.info.views.clone(), b.info.view.as_deref()), (vec!["right".into(), "left".into()], Some("left")));
     assert_ne!(b.frame, exr_view(&beachball, None).unwrap().frame);
@@ -232,6 +269,10 @@ fn exr_single_part_views_follow_the_multiview_attribute() {
 
 #[test]
 fn exr_multi_part_views_follow_the_parts_view_attribute() {
+    // The corpus has no multi-part file with views (the multi-view reading of single parts is tested on Fog.exr).
+    if !common::full("edge/exr_multipart_sequence/multipart.0001.exr") {
+        return;
+    }
     let path = edge("exr_multipart_sequence/multipart.0001.exr");
     let default = exr_view(&path, None).unwrap();
     assert_eq!(default.info.views, ["right", "left"]);
@@ -250,10 +291,16 @@ fn exr_multi_part_views_follow_the_parts_view_attribute() {
 
 #[test]
 fn unknown_views_are_listed_and_deep_views_refused() {
-    let err = exr_view(&common::data_dir().join("stills/exr/Fog.exr"), Some("centre")).unwrap_err().to_string();
+    let err = exr_view(&common::data("stills/exr/Fog.exr"), Some("centre")).unwrap_err().to_string();
     assert!(err.ends_with("no view named 'centre' (views: left, right)"), "{err}");
-    let err = exr_view(&common::data_dir().join("stills/exr/Desk.exr"), Some("left")).unwrap_err().to_string();
+    let err = exr_view(&common::data("stills/exr_codecs/tahoe128_zip.exr"), Some("left")).unwrap_err().to_string();
     assert!(err.ends_with("no view named 'left' (views: none)"), "{err}");
+    let err = exr_view(&edge("exr_openexr_tests/11.deep.exr"), None).unwrap_err();
+    assert!(matches!(err.kind, eyeadapt_io::ErrorKind::Unsupported(_)), "{err}");
+    assert!(err.to_string().ends_with("deep data (part 0)"), "{err}");
+    if !common::full("edge/exr_layout/deep_Stereo_Trunks_multipart.exr") {
+        return;
+    }
     // Two deep parts, rgba.left (view left) and rgba.right (view right).
     let deep = edge("exr_layout/deep_Stereo_Trunks_multipart.exr");
     for (view, part) in [(None, "part 0 'rgba.left'"), (Some("right"), "part 1 'rgba.right'")] {
@@ -265,7 +312,7 @@ fn unknown_views_are_listed_and_deep_views_refused() {
 
 #[test]
 fn info_lists_the_views_and_the_one_read_and_map_takes_view() {
-    let fog = common::data_dir().join("stills/exr/Fog.exr");
+    let fog = common::data("stills/exr/Fog.exr");
     let fog = fog.to_str().unwrap();
     let o = common::run(&["info", fog, "--view", "right"]);
     let text = String::from_utf8_lossy(&o.stdout);
@@ -274,11 +321,6 @@ fn info_lists_the_views_and_the_one_read_and_map_takes_view() {
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(json[0]["views"], serde_json::json!(["left", "right"]));
     assert_eq!(json[0]["view"], "left");
-    let multipart = edge("exr_multipart_sequence/multipart.0001.exr");
-    let o = common::run(&["info", multipart.to_str().unwrap(), "--view", "left"]);
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("(read: 4 'rgba_left')") && text.contains("(read: left)"), "{text}");
-
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("right.png");
     let o = common::run(&["map", fog, "--view", "right", "-o", out.to_str().unwrap()]);
@@ -288,4 +330,10 @@ fn info_lists_the_views_and_the_one_read_and_map_takes_view() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("Fog.exr") && err.contains("no view named 'centre' (views: left, right)"), "{err}");
+    if common::full("edge/exr_multipart_sequence/multipart.0001.exr") {
+        let multipart = edge("exr_multipart_sequence/multipart.0001.exr");
+        let o = common::run(&["info", multipart.to_str().unwrap(), "--view", "left"]);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(text.contains("(read: 4 'rgba_left')") && text.contains("(read: left)"), "{text}");
+    }
 }

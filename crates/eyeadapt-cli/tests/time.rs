@@ -68,25 +68,38 @@ fn lights_going_off_in_a_made_sequence() {
         .starts_with(".eyeadapt")));
 }
 
+/// The sequences of the data roots: frames, and the size of each (the display window).
+const SEQUENCES: [(&str, usize, (u32, u32)); 2] =
+    [("beachball_singlepart", 8, (2048, 1556)), ("beachball_small", 4, (512, 389))];
+
 #[test]
 fn beachball_sequence_end_to_end() {
-    let dir = tempfile::tempdir().unwrap();
-    let src = common::data_dir().join("sequences/beachball_singlepart");
-    let out = dir.path().join("b.%02d.jpg");
-    let msg = ok(&[
-        "sequence",
-        src.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--start-adapted-to",
-        "0.01",
-        "--time-course",
-        "fitted",
-    ]);
-    assert!(msg.contains("8 frames"), "{msg}");
-    for i in 1..=8 {
-        let img = image::open(dir.path().join(format!("b.{i:02}.jpg"))).unwrap();
-        assert_eq!((img.width(), img.height()), (2048, 1556), "the display window");
+    let mut folders: Vec<PathBuf> =
+        std::fs::read_dir(common::data("sequences")).unwrap().map(|e| e.unwrap().path()).collect();
+    folders.sort();
+    assert!(!folders.is_empty(), "no sequence in the test data");
+    for src in folders {
+        let name = src.file_name().unwrap().to_string_lossy().to_string();
+        let &(_, frames, size) =
+            SEQUENCES.iter().find(|s| s.0 == name).unwrap_or_else(|| panic!("{name}: an unknown sequence"));
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("b.%02d.jpg");
+        let msg = ok(&[
+            "sequence",
+            src.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--start-adapted-to",
+            "0.01",
+            "--time-course",
+            "fitted",
+        ]);
+        assert!(msg.contains(&format!("{frames} frames")), "{name}: {msg}");
+        for i in 1..=frames {
+            let img = image::open(dir.path().join(format!("b.{i:02}.jpg"))).unwrap();
+            assert_eq!((img.width(), img.height()), size, "{name}: the display window");
+        }
+        assert!(!dir.path().join(format!("b.{:02}.jpg", frames + 1)).exists(), "{name}");
     }
 }
 

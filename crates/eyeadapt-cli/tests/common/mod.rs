@@ -1,20 +1,22 @@
-//! Helpers shared by the integration tests: the shared data folder, downsampling, 8-bit encoding.
+//! Helpers shared by the integration tests: the test data, downsampling, 8-bit encoding.
 
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)] // each test file uses its own part
 
 use eyeadapt_model::Frame;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-/// `../shared/data` beside the checkout (CI has it there too).
+/// The data root: `../shared/data` beside the checkout, else the repository's corpus `testdata/`.
+#[path = "../../../eyeadapt-io/src/test_data.rs"]
+mod test_data;
+pub use test_data::{corpus, data, files, full, note, root};
+
+/// The data root's folder.
 pub fn data_dir() -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../..");
-    let d = root.join("shared/data");
-    assert!(d.is_dir(), "the shared data folder is missing: {}", d.display());
-    d
+    root().dir.clone()
 }
 
-/// Every file of `stills/`, sorted.
+/// Every file of the root's `stills/`, sorted.
 pub fn stills() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = ["exr", "exr_codecs", "rgbe"]
         .iter()
@@ -25,9 +27,20 @@ pub fn stills() -> Vec<PathBuf> {
     v
 }
 
-/// The first `n` stills, as strings for a command line.
-pub fn readable_stills(n: usize) -> Vec<String> {
-    stills().into_iter().take(n).map(|p| p.display().to_string()).collect()
+/// `n` inputs for a batch that takes a while: the root's eight largest stills, copied into `dir` under names of their
+/// own as often as it takes, as strings for a command line.
+pub fn batch(n: usize, dir: &std::path::Path) -> Vec<String> {
+    let mut stills = stills();
+    stills.sort_by_key(|p| std::cmp::Reverse(std::fs::metadata(p).unwrap().len()));
+    stills.truncate(n.min(8));
+    (0..n)
+        .map(|i| {
+            let src = &stills[i % stills.len()];
+            let copy = dir.join(format!("{i:02}_{}", src.file_name().unwrap().to_string_lossy()));
+            std::fs::copy(src, &copy).unwrap();
+            copy.display().to_string()
+        })
+        .collect()
 }
 
 /// Box-downsample by an integer factor.
