@@ -89,12 +89,15 @@ pub fn plan(target: &Path, fps: f64, request: Request<'_>) -> std::result::Resul
     if let Some(p) = request.preset {
         needs.push(format!("an x264 preset (--preset {p})"));
     }
+    let needs_what = match needs.len() {
+        1 => format!("{} needs", needs[0]),
+        _ => format!("{} need", needs.join(" and ")),
+    };
     let use_ffmpeg = match request.encoder {
         EncoderArg::Embedded if !needs.is_empty() => {
             return Err(Usage(format!(
-                "{}: the embedded encoder writes 8-bit H.264 in .mp4; {} needs --encoder ffmpeg (or auto)",
+                "{}: the embedded encoder writes 8-bit H.264 in .mp4; {needs_what} --encoder ffmpeg (or auto)",
                 target.display(),
-                needs.join(" and ")
             )));
         }
         EncoderArg::Embedded => false,
@@ -108,7 +111,7 @@ pub fn plan(target: &Path, fps: f64, request: Request<'_>) -> std::result::Resul
         let why = if request.encoder == EncoderArg::Ffmpeg {
             "--encoder ffmpeg needs ffmpeg".to_string()
         } else {
-            format!("{} needs ffmpeg", needs.join(" and "))
+            format!("{needs_what} ffmpeg")
         };
         return Err(Usage(format!(
             "{}: {why}, which is not on the PATH: install it (Debian: apt-get install ffmpeg), or use the embedded \
