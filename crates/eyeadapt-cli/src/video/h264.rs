@@ -3,7 +3,7 @@
 //! profile, one slice per frame, no B-frames, an IDR frame every [`KEYFRAME_INTERVAL`] frames and at scene changes.
 //!
 //! The quantizer is constant, [`QP`] (OpenH264's buffer-based rate control with the range closed to one value): every
-//! frame is coded to the same fidelity, as x264's CRF 18 of the ffmpeg encoder aims to, whatever its bit rate. No frame
+//! frame is coded to the same fidelity, as the ffmpeg encoder's CRF 18 aims to, whatever its bit rate. No frame
 //! is skipped, and OpenH264's background detection and adaptive quantization are off (both lowered the fidelity of
 //! later frames while making them larger).
 
