@@ -60,3 +60,18 @@ fn info_reads_the_adaptation_map_that_map_saved() {
     let (lo, hi) = (r["luminance_min"].as_f64().unwrap(), r["luminance_max"].as_f64().unwrap());
     assert!(lo > 0.0 && hi <= scene["luminance_max"].as_f64().unwrap() * 1.01, "{lo} {hi}");
 }
+
+#[test]
+fn unusable_exr_chromaticities_are_reported_not_dropped_silently() {
+    use exr::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("zero_chromaticities.exr");
+    let mut image = Image::from_channels((4, 4), SpecificChannels::rgb(|_: Vec2<usize>| (0.5f32, 0.5f32, 0.5f32)));
+    let zero = Vec2(0.0f32, 0.0f32);
+    image.attributes.chromaticities =
+        Some(exr::meta::attribute::Chromaticities { red: zero, green: zero, blue: zero, white: zero });
+    image.write().to_file(&path).unwrap();
+    let r = info_json(&[path.to_str().unwrap()]);
+    let primaries = r["primaries"].as_str().unwrap();
+    assert!(primaries.contains("invalid chromaticities attribute ignored"), "{primaries}");
+}
