@@ -38,8 +38,7 @@ fn luminance(p: [f32; 3]) -> f32 {
 
 /// Whether a pixel needs repair: a negative or NaN channel.
 fn needs_repair(p: [f32; 3]) -> bool {
-    // `!(c >= 0)` is true for NaN too.
-    p.iter().any(|c| !(*c >= 0.0))
+    p.iter().any(|c| c.is_nan() || *c < 0.0)
 }
 
 /// Step 1 at one pixel: `Some(p')` at constant luminance, or `None` where the pixel must be filled.
