@@ -374,17 +374,30 @@ mod tests {
         }
     }
 
+    /// Bytes of state one pixel needs: for cones and rods a course of five f32 (`sigma_in`, `sigma_fin`, `anchor`,
+    /// `start`, `energy`) and a one-byte direction padded to four.
+    const STATE_BYTES_PER_PIXEL: usize = 2 * (5 * 4 + 4);
+
+    /// The heap the adapter's state holds, from its buffer's capacity (not its length).
+    fn held(a: &Adapter) -> usize {
+        a.state.as_ref().map_or(0, |s| s.courses.capacity() * std::mem::size_of::<[Course; 2]>())
+    }
+
     #[test]
     fn state_is_one_frame_whatever_the_length() {
-        let mut a = Adapter::new(StaticOperator::default(), &Exact, TimeCourse::Fitted).unwrap();
-        let s = grey(1.0);
-        a.process(&s, 0.0).unwrap();
-        let bytes = a.state_bytes();
-        for i in 1..200 {
-            a.process(&grey(1.0 + (i % 7) as f32), f64::from(i) * 0.04).unwrap();
+        for (w, h) in [(6, 4), (33, 17)] {
+            let one_frame = w * h * STATE_BYTES_PER_PIXEL;
+            let mut a = Adapter::new(StaticOperator::default(), &Exact, TimeCourse::Fitted).unwrap();
+            a.process(&Frame::filled(w, h, [1.0; 3]).unwrap(), 0.0).unwrap();
+            assert_eq!((held(&a), a.state_bytes()), (one_frame, one_frame), "{w}x{h}, after one frame");
+            for i in 1..200 {
+                // Every seventh frame 1000x darker: courses restart as well as drift.
+                let l = if i % 7 == 0 { 1e-3 } else { 1.0 + (i % 5) as f32 };
+                a.process(&Frame::filled(w, h, [l; 3]).unwrap(), f64::from(i) * 0.04).unwrap();
+            }
+            assert_eq!((held(&a), a.state_bytes()), (one_frame, one_frame), "{w}x{h}, after 200 frames");
+            assert!(a.pending.is_none());
+            assert!(a.process(&Frame::filled(3, 3, [1.0; 3]).unwrap(), 9.0).is_err(), "a size change is an error");
         }
-        assert_eq!(a.state_bytes(), bytes);
-        assert_eq!(bytes, 24 * 2 * 24, "24 pixels of two 24-byte courses");
-        assert!(a.process(&Frame::filled(3, 3, [1.0; 3]).unwrap(), 9.0).is_err(), "a size change is an error");
     }
 }
