@@ -137,12 +137,12 @@ pub struct SequenceArgs {
     /// Time course of adaptation.
     #[arg(long, value_enum, default_value_t = TimeCourseArg::Paper)]
     pub time_course: TimeCourseArg,
-    /// Bits per channel: 8 or 10 for video, 8 or 16 for PNG frames.
-    #[arg(long, value_parser = ["8", "10", "16"], default_value = "8")]
-    pub depth: String,
-    /// JPEG quality for .jpg frames.
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100), default_value_t = 90)]
-    pub quality: u8,
+    /// Bits per channel: 8 or 10 for video, 8 or 16 for PNG frames (default 8).
+    #[arg(long, value_parser = ["8", "10", "16"])]
+    pub depth: Option<String>,
+    /// JPEG quality for .jpg frames, 1-100 (default 90; JPEG frames only).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub quality: Option<u8>,
     /// Which encoder writes a video.
     #[arg(long, value_enum, default_value_t = EncoderArg::Auto)]
     pub encoder: EncoderArg,

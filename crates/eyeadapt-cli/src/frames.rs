@@ -106,12 +106,16 @@ impl FrameSink {
     pub fn new(
         output: &Path,
         fps: f64,
-        depth: &str,
-        quality: u8,
+        depth: Option<&str>,
+        quality: Option<u8>,
         encoder: EncoderArg,
         preset: Option<&str>,
     ) -> Result<Self> {
         if is_video(output) {
+            if quality.is_some() {
+                bail!("--quality is for JPEG frames, not video");
+            }
+            let depth = depth.unwrap_or("8");
             if depth == "16" {
                 bail!("video output is 8- or 10-bit (--depth 8 or 10)");
             }
@@ -122,11 +126,13 @@ impl FrameSink {
         let pattern = Pattern::parse(&name).with_context(|| {
             format!("{}: give a video file ({CONTAINERS}) or an image pattern such as frame.%04d.png", output.display())
         })?;
-        let format = OutputFormat::from_path(Path::new(&pattern.format(0)), depth == "16", quality)
-            .with_context(|| format!("{}: unknown image type (use .png .jpg .tif .exr)", output.display()))?;
-        if depth == "10" {
+        if depth == Some("10") {
             bail!("10-bit output is for video; PNG frames are 8- or 16-bit");
         }
+        let quality_or_default = quality.unwrap_or(crate::map::DEFAULT_QUALITY);
+        let format = OutputFormat::from_path(Path::new(&pattern.format(0)), depth == Some("16"), quality_or_default)
+            .with_context(|| format!("{}: unknown image type (use .png .jpg .tif .exr)", output.display()))?;
+        crate::map::check_format_options(output, format, depth, quality)?;
         let dir = output.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned();
         Ok(Self::Images { dir, pattern, format })
     }

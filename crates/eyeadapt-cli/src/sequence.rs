@@ -17,9 +17,15 @@ pub fn run(args: &SequenceArgs, overwrite: bool) -> Result<usize> {
     let files = expand(&args.input.inputs)?;
     let op = args.model.operator();
     op.validate().map_err(|e| crate::map::Usage(e.to_string()))?;
-    let mut sink =
-        FrameSink::new(&args.output, args.fps, &args.depth, args.quality, args.encoder, args.preset.as_deref())
-            .map_err(|e| crate::map::Usage(format!("{e:#}")))?;
+    let mut sink = FrameSink::new(
+        &args.output,
+        args.fps,
+        args.depth.as_deref(),
+        args.quality,
+        args.encoder,
+        args.preset.as_deref(),
+    )
+    .map_err(|e| crate::map::Usage(format!("{e:#}")))?;
     for (i, f) in files.iter().enumerate() {
         if sink.image_path(i + 1).is_some_and(|o| o.canonicalize().ok() == f.canonicalize().ok()) {
             return Err(crate::map::Usage(format!("{}: output would overwrite an input", f.display())).into());

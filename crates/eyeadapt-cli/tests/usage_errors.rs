@@ -59,6 +59,9 @@ fn options_the_output_would_ignore_are_refused() {
     assert_usage(&["map", e, "-o", "OUT/a.jpg", "--depth", "16"], "--depth is for PNG output");
     assert_usage(&["map", e, "-o", "OUT/a.png", "--quality", "50"], "--quality is for JPEG output");
     assert_usage(&["map", e, "-o", "OUT/a.exr", "--depth", "8"], "--depth is for PNG output");
+    assert_usage(&["sequence", e, "-o", "OUT/f.%04d.png", "--quality", "50"], "--quality is for JPEG output");
+    assert_usage(&["sequence", e, "-o", "OUT/f.%04d.jpg", "--depth", "16"], "--depth is for PNG output");
+    assert_usage(&["sequence", e, "-o", "OUT/v.mp4", "--quality", "50"], "--quality is for JPEG frames");
     // Where they apply, they are honoured.
     let dir = tempfile::tempdir().unwrap();
     let (png, jpg) = (dir.path().join("a.png"), dir.path().join("a.jpg"));
