@@ -32,7 +32,7 @@ fn grid_within_one_8bit_step_at_p99_of_exact_on_real_stills() {
             let m = op.map(&scene, filter).unwrap();
             eyeadapt_io::sdr::quantize8(&op.display.frame_to_sdr(m.display))
         };
-        let grid = BilateralGrid { exact_when_cheaper: false, ..Default::default() };
+        let grid = BilateralGrid::forced();
         let (fast, exact) = (run(&grid), run(&Exact));
         let mut diff: Vec<u8> = fast.iter().zip(&exact).map(|(a, b)| a.abs_diff(*b)).collect();
         let mean = diff.iter().map(|&d| f64::from(d)).sum::<f64>() / diff.len() as f64;

@@ -122,17 +122,12 @@ mod tests {
     use super::*;
     use crate::filter::{BilateralGrid, Exact};
 
-    /// The grid itself: by default it hands images as small as these to the exact filter.
-    fn grid() -> BilateralGrid {
-        BilateralGrid { exact_when_cheaper: false, ..Default::default() }
-    }
-
     #[test]
     fn uniform_photopic_scene_by_hand() {
         // A uniform grey of 400 cd/m²: I_A = 400 (the filter of a constant is that constant), mes = 1,
         // sigma_cone = 400^0.69 * 5.83 = 363.994, sigma_disp = 74.317: Y_out = 74.317 * 400 / 363.994 = 81.670.
         let scene = Frame::filled(16, 12, [400.0; 3]).unwrap();
-        for filter in [&Exact as &dyn AdaptationFilter, &grid()] {
+        for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::forced()] {
             let m = StaticOperator::default().map(&scene, filter).unwrap();
             for p in m.display.pixels() {
                 assert!((p[1] - 81.670).abs() < 0.01, "{}: {p:?}", filter.name());
@@ -183,7 +178,7 @@ mod tests {
             assert_eq!(op.kernel(2, 1).sigma_s, crate::local::MIN_SIGMA_S_PX);
             assert_eq!(op.map(&scene, &Exact).unwrap().adaptation.cone, own, "{px} px, exact");
             // The grid's trilinear read-back: within rounding of the pixel's own value.
-            let cone = op.map(&scene, &grid()).unwrap().adaptation.cone;
+            let cone = op.map(&scene, &BilateralGrid::forced()).unwrap().adaptation.cone;
             for (g, o) in cone.values().iter().zip(own.values()) {
                 assert!((g / o - 1.0).abs() < 1e-6, "{px} px, grid: {g} vs {o}");
             }
@@ -198,7 +193,7 @@ mod tests {
         let wide = with(1e6).map(&scene, &Exact).unwrap();
         assert_eq!(with(3.4e38).map(&scene, &Exact).unwrap(), wide);
         let cone = |m: &Mapped| m.adaptation.cone.values().to_vec();
-        let grid = with(3.4e38).map(&scene, &grid()).unwrap();
+        let grid = with(3.4e38).map(&scene, &BilateralGrid::forced()).unwrap();
         for (g, e) in cone(&grid).iter().zip(cone(&wide)) {
             assert!((g / e - 1.0).abs() < 5e-3, "grid {g} vs exact {e}");
         }
@@ -210,10 +205,10 @@ mod tests {
         let scene = Frame::new(2, 1, vec![[1.0; 3], [1.001; 3]]).unwrap();
         for sigma_g in [1e-45, 1e-6, 9.9e-4] {
             let op = StaticOperator { sigma_g_relative: sigma_g, ..Default::default() };
-            assert!(op.map(&scene, &grid()).is_err(), "{sigma_g}");
+            assert!(op.map(&scene, &BilateralGrid::forced()).is_err(), "{sigma_g}");
         }
         let op = StaticOperator { sigma_g_relative: crate::local::MIN_SIGMA_G_RELATIVE, ..Default::default() };
-        for filter in [&Exact as &dyn AdaptationFilter, &grid()] {
+        for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::forced()] {
             let m = op.map(&scene, filter).unwrap();
             assert!(m.display.pixels().iter().flatten().all(|v| v.is_finite()), "{}", filter.name());
         }

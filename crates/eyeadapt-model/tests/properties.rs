@@ -6,11 +6,6 @@ use eyeadapt_model::photoreceptor::Receptor;
 use eyeadapt_model::{colour, mesopic::mesopic_factor, Frame, Plane, StaticOperator};
 use proptest::prelude::*;
 
-/// The grid itself: by default it hands images as small as these to the exact filter.
-fn grid() -> BilateralGrid {
-    BilateralGrid { exact_when_cheaper: false, ..Default::default() }
-}
-
 /// A luminance from 1e-7 to 1e7 cd/m², log-uniform.
 fn luminance() -> impl Strategy<Value = f32> {
     (-7.0f32..7.0).prop_map(|e| 10f32.powf(e))
@@ -28,7 +23,7 @@ proptest! {
         let px: Vec<[f32; 3]> = values.iter().take(w * h).map(|&(l, a, b)| [l, l * a, l * b]).collect();
         let scene = Frame::new(w, h, px).unwrap();
         let op = StaticOperator::default();
-        for filter in [&Exact as &dyn AdaptationFilter, &grid()] {
+        for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::forced()] {
             let m = op.map(&scene, filter).unwrap();
             for &p in m.display.pixels() {
                 prop_assert!(p.iter().all(|c| c.is_finite() && *c >= 0.0), "{p:?}");
@@ -53,7 +48,7 @@ proptest! {
     fn filter_of_a_constant_is_the_constant(l in luminance(), w in 1usize..40, h in 1usize..40, sigma in 0.5f32..20.0) {
         let p = Plane::new(w, h, vec![l; w * h]).unwrap();
         let k = BilateralKernel { sigma_s: sigma, sigma_g_relative: 0.15 };
-        for filter in [&Exact as &dyn AdaptationFilter, &grid()] {
+        for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::forced()] {
             let out = filter.filter(&p, &k);
             prop_assert!(out.values().iter().all(|v| (v / l - 1.0).abs() < 1e-4), "{}", filter.name());
         }

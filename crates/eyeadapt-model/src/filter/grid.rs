@@ -49,6 +49,14 @@ impl Default for BilateralGrid {
     }
 }
 
+impl BilateralGrid {
+    /// The default grid that never hands over to the exact filter, whatever the image: for measuring the grid
+    /// itself against the reference.
+    pub fn forced() -> Self {
+        Self { exact_when_cheaper: false, ..Self::default() }
+    }
+}
+
 /// Trilinear position of a coordinate on an axis of `len` cells: the lower cell (at most `len - 2`, so the upper one
 /// exists) and the weight of the upper one.
 #[inline(always)]
@@ -638,11 +646,6 @@ fn slice(grid: &Bands, values: &[f32], mut zs: Vec<f32>, p: &Placement, l: &Layo
 mod tests {
     use super::*;
 
-    /// The grid itself, never handing over to the exact filter.
-    fn grid() -> BilateralGrid {
-        BilateralGrid { exact_when_cheaper: false, ..Default::default() }
-    }
-
     /// A noisy step (10 to 100 cd/m², ±15% noise, a vertical gradient): the case the relative range kernel is for.
     fn noisy_step(w: usize, h: usize) -> Plane {
         let mut seed = 1u64;
@@ -663,7 +666,7 @@ mod tests {
         let p = noisy_step(120, 80);
         for sigma_s in [4.0, 8.0] {
             let k = BilateralKernel { sigma_s, sigma_g_relative: 0.15 };
-            let (e, g) = (Exact.filter(&p, &k), grid().filter(&p, &k));
+            let (e, g) = (Exact.filter(&p, &k), BilateralGrid::forced().filter(&p, &k));
             let worst = e.values().iter().zip(g.values()).map(|(a, b)| (b / a - 1.0).abs()).fold(0.0, f32::max);
             // Measured: max 0.33% (sigma_g / 2 range cells).
             assert!(worst < 5e-3, "sigma_s {sigma_s}: relative error {worst}");
@@ -676,7 +679,7 @@ mod tests {
             let p = noisy_step(w, h);
             for sigma_s in [0.5, 3.0, 30.0] {
                 let k = BilateralKernel { sigma_s, sigma_g_relative: 0.15 };
-                let g = grid().filter(&p, &k);
+                let g = BilateralGrid::forced().filter(&p, &k);
                 let e = Exact.filter(&p, &k);
                 for (a, b) in e.values().iter().zip(g.values()) {
                     assert!(b.is_finite() && (b / a - 1.0).abs() < 0.01, "{w}x{h} sigma {sigma_s}: {a} vs {b}");
@@ -690,6 +693,6 @@ mod tests {
         let k = BilateralKernel { sigma_s: 3.0, sigma_g_relative: 0.15 };
         let p = noisy_step(12, 8);
         assert_eq!(BilateralGrid::default().filter(&p, &k), Exact.filter(&p, &k));
-        assert_ne!(grid().filter(&p, &k), Exact.filter(&p, &k), "the grid approximates");
+        assert_ne!(BilateralGrid::forced().filter(&p, &k), Exact.filter(&p, &k), "the grid approximates");
     }
 }
