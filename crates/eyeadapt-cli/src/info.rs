@@ -1,7 +1,6 @@
 //! `eyeadapt info`: what a file holds and how the model will see it.
 
-use crate::args::InputArgs;
-use crate::args::{CropArg, InfoArgs};
+use crate::args::{CropArg, InfoArgs, InputArgs};
 use crate::scene;
 use eyeadapt_model::colour;
 use eyeadapt_model::mesopic::{LOG_MESOPIC_WIDTH, LOG_SCOTOPIC_LIMIT};
@@ -85,14 +84,7 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
         fraction_mesopic: frac(&|v| v > lo && v < hi),
         fraction_photopic: frac(&|v| v >= hi),
         replaced_samples: info.sanitized.total(),
-        repair: {
-            let z = info.sanitized;
-            if z.total() > 0 || z.repaired != Default::default() {
-                sanitized_text(&z)
-            } else {
-                String::new()
-            }
-        },
+        repair: if info.sanitized.is_clean() { String::new() } else { sanitized_text(&info.sanitized) },
         statistics_window: match input.crop {
             Some(CropArg::Display) => "display",
             _ => "data",

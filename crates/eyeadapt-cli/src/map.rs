@@ -206,7 +206,7 @@ fn map_one(
             report.push_str(&format!(", {:.2}% of pixels at the display peak", 100.0 * c));
         }
         let z = info.sanitized;
-        if z.total() > 0 || z.repaired != Default::default() {
+        if !z.is_clean() {
             report.push_str(&format!("\n  {}", crate::info::sanitized_text(&z)));
         }
         bar.suspend(|| eprintln!("{report}"));

@@ -405,9 +405,9 @@ pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Resu
 }
 
 /// Blocks decompressed at a time, per thread: enough to keep every thread busy between the copies of the batches
-/// into the frame (the next batch's chunks are read from the file meanwhile), few enough that the blocks in memory stay well below the
-/// frame (32 PIZ blocks of 32 lines: a third of a 16.8 MP frame, and the next batch still compressed; the read's
-/// peak is far below the filter's).
+/// into the frame (the next batch's chunks are read from the file meanwhile), few enough that the blocks in memory
+/// stay well below the frame (32 PIZ blocks of 32 lines: a third of a 16.8 MP frame, and the next batch still
+/// compressed; the read's peak is far below the filter's).
 const BLOCKS_PER_THREAD: usize = 16;
 
 /// Data-window RGB of part `index` through the `exr` crate's block layer. Chunks are read in file order, decompressed

@@ -76,6 +76,11 @@ impl Sanitized {
     pub fn total(&self) -> usize {
         self.nan + self.infinite + self.negative
     }
+
+    /// Whether nothing was found and nothing done (no such sample, no pixel repaired, out of gamut included).
+    pub fn is_clean(&self) -> bool {
+        self.total() == 0 && self.repaired == Repaired::default()
+    }
 }
 
 /// What a reader found besides the pixels.
@@ -289,7 +294,7 @@ fn sanitize(pixels: &mut [[f32; 3]]) -> Sanitized {
         nan: a.nan + b.nan,
         infinite: a.infinite + b.infinite,
         negative: a.negative + b.negative,
-        repaired: Repaired::default(),
+        ..Default::default()
     };
     // One pass counts and finds the largest finite value; a second replaces +Inf, only if it was seen.
     let (mut s, max_finite) = pixels
@@ -307,13 +312,15 @@ fn sanitize(pixels: &mut [[f32; 3]]) -> Sanitized {
                 }
             }
             let count = |n: u32| n as usize;
-            let counts = Sanitized {
-                nan: count(nan),
-                infinite: count(infinite),
-                negative: count(negative),
-                repaired: Repaired::default(),
-            };
-            (counts, max)
+            (
+                Sanitized {
+                    nan: count(nan),
+                    infinite: count(infinite),
+                    negative: count(negative),
+                    ..Default::default()
+                },
+                max,
+            )
         })
         .reduce(|| (Sanitized::default(), 0.0), |(a, m), (b, n)| (add(a, b), m.max(n)));
     if s.infinite > 0 {
@@ -325,7 +332,7 @@ fn sanitize(pixels: &mut [[f32; 3]]) -> Sanitized {
 
 /// Sanitize, then convert to the working space.
 fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
-    let s = sanitize(&mut raw.pixels);
+    let mut s = sanitize(&mut raw.pixels);
     let (matrix, source) = if let Some(said) = raw.xyz {
         // CIE XYZ to the working space without a white adaptation: XYZ's equal-energy "white" (1, 1, 1) is a
         // property of the encoding, not of the scene (OpenEXR's XYZ.exr and Rec709.exr agree this way).
@@ -343,7 +350,6 @@ fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
     if let Some(m) = matrix {
         raw.pixels.par_iter_mut().with_min_len(PIXELS_PER_TASK).for_each(|p| *p = colour::apply(&m, *p));
     }
-    let mut s = s;
     s.repaired = repair::repair(&mut raw.pixels, raw.width);
     raw.info.primaries = raw.primaries.unwrap_or(Chromaticities::REC709);
     raw.info.primaries_source = source;

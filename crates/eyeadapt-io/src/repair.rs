@@ -13,7 +13,8 @@
 //!
 //! Pixels without a negative or NaN channel are never changed.
 
-use eyeadapt_model::colour::PHOTOPIC_FROM_WORKING;
+use crate::PIXELS_PER_TASK;
+use eyeadapt_model::colour::photopic as luminance;
 use rayon::prelude::*;
 
 /// How many rings of neighbours a hole is filled from before its pixels become black.
@@ -28,12 +29,6 @@ pub struct Repaired {
     pub filled: usize,
     /// Pixels left black: no valid pixel within [`MAX_FILL_RINGS`].
     pub blackened: usize,
-}
-
-/// Luminance `Y` of a working-space pixel.
-fn luminance(p: [f32; 3]) -> f32 {
-    let w = PHOTOPIC_FROM_WORKING;
-    w[0] * p[0] + w[1] * p[1] + w[2] * p[2]
 }
 
 /// Whether a pixel needs repair: a negative or NaN channel.
@@ -58,9 +53,8 @@ pub fn repair(pixels: &mut [[f32; 3]], width: usize) -> Repaired {
         return Repaired::default();
     }
     // Step 1 over the whole frame, in parallel; the pixels left to fill are collected (rare: a few per million).
-    const RUN: usize = 1 << 14;
     let (desaturated, holes) = pixels
-        .par_chunks_mut(RUN)
+        .par_chunks_mut(PIXELS_PER_TASK)
         .enumerate()
         .map(|(chunk, run)| {
             let (mut desaturated, mut left) = (0, Vec::new());
@@ -71,7 +65,7 @@ pub fn repair(pixels: &mut [[f32; 3]], width: usize) -> Repaired {
                             *p = q;
                             desaturated += 1;
                         }
-                        None => left.push(chunk * RUN + i),
+                        None => left.push(chunk * PIXELS_PER_TASK + i),
                     }
                 }
             }
@@ -84,13 +78,13 @@ pub fn repair(pixels: &mut [[f32; 3]], width: usize) -> Repaired {
                 (n + m, a)
             },
         );
-    let mut out = Repaired { desaturated, filled: holes.len(), blackened: 0 };
-    fill(pixels, width, holes, &mut out);
-    out
+    let holes_found = holes.len();
+    let blackened = fill(pixels, width, holes);
+    Repaired { desaturated, filled: holes_found - blackened, blackened }
 }
 
-/// Step 2: fill `holes` ring by ring from their valid 8-neighbours.
-fn fill(pixels: &mut [[f32; 3]], width: usize, mut holes: Vec<usize>, out: &mut Repaired) {
+/// Step 2: fill `holes` ring by ring from their valid 8-neighbours; returns how many were left black.
+fn fill(pixels: &mut [[f32; 3]], width: usize, mut holes: Vec<usize>) -> usize {
     let height = pixels.len() / width;
     let mut invalid = vec![false; pixels.len()];
     holes.iter().for_each(|&i| invalid[i] = true);
@@ -127,11 +121,10 @@ fn fill(pixels: &mut [[f32; 3]], width: usize, mut holes: Vec<usize>, out: &mut 
             }
         }
     }
-    out.filled -= holes.len();
-    out.blackened = holes.len();
-    for i in holes {
+    for &i in &holes {
         pixels[i] = [0.0; 3];
     }
+    holes.len()
 }
 
 #[cfg(test)]
