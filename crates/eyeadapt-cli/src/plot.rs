@@ -78,6 +78,11 @@ pub fn svg(chart: &Chart<'_>, series: &[Series]) -> Result<String> {
 
 /// Rasterise an SVG document to PNG bytes on a white background, with the system's fonts.
 pub fn png(svg: &str) -> Result<Vec<u8>> {
+    raster(svg)?.encode_png().context("encoding the plot")
+}
+
+/// Rasterise an SVG document on a white background (so every pixel is opaque), with the system's fonts.
+pub fn raster(svg: &str) -> Result<resvg::tiny_skia::Pixmap> {
     let mut opt = resvg::usvg::Options::default();
     let fonts = opt.fontdb_mut();
     fonts.load_system_fonts();
@@ -97,7 +102,7 @@ pub fn png(svg: &str) -> Result<Vec<u8>> {
     let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or_else(|| anyhow!("empty plot"))?;
     pixmap.fill(resvg::tiny_skia::Color::WHITE);
     resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
-    pixmap.encode_png().context("encoding the plot")
+    Ok(pixmap)
 }
 
 /// Write bytes atomically.

@@ -160,11 +160,13 @@ fn contact_sheet(
         ));
     }
     svg.push_str("</svg>");
-    let png = plot::png(&svg)?;
     match format {
-        SheetFormat::Png => plot::write(path, &png),
+        SheetFormat::Png => plot::write(path, &plot::png(&svg)?),
         SheetFormat::Jpeg => {
-            let rgb = image::load_from_memory_with_format(&png, image::ImageFormat::Png)?.to_rgb8();
+            let pixmap = plot::raster(&svg)?;
+            // Opaque (a white background), so the premultiplied RGBA is plain RGB and alpha.
+            let rgb: Vec<u8> = pixmap.data().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+            let rgb = image::RgbImage::from_raw(pixmap.width(), pixmap.height(), rgb).context("the sheet's size")?;
             let mut jpeg = Vec::new();
             image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, SHEET_QUALITY)
                 .encode_image(&rgb)
