@@ -1,5 +1,5 @@
 //! The time-dependent operator on the GPU: [`eyeadapt_model::Adapter`] executed by the passes of
-//! `shaders/temporal.wgsl`, its per-pixel state (both systems' courses, 48 bytes a pixel, as on the CPU) kept in
+//! `shaders/temporal.wgsl`, its per-pixel state (both systems' courses, 32 bytes a pixel, as on the CPU) kept in
 //! device buffers across frames. Host memory stays that of the frame in and the frame out.
 
 use crate::device::{Gpu, GpuError, Pass};
@@ -10,14 +10,13 @@ use eyeadapt_model::temporal::TimeCourse;
 use eyeadapt_model::{colour, Frame, ModelError, StaticOperator};
 use wgpu::BufferUsages as U;
 
-/// The state on the device: `(sigma_in, sigma_fin, anchor, start)` of cones and of rods, and
-/// `(energy, direction)` of both, a `vec4<f32>` each per pixel.
+/// The state on the device: `(sigma_in, sigma_fin, start, energy)` of cones and of rods, a `vec4<f32>` each per
+/// pixel.
 struct State {
     width: usize,
     height: usize,
     cone: wgpu::Buffer,
     rod: wgpu::Buffer,
-    extra: wgpu::Buffer,
 }
 
 impl State {
@@ -29,7 +28,6 @@ impl State {
             height,
             cone: buffer("the cones' adaptation state")?,
             rod: buffer("the rods' adaptation state")?,
-            extra: buffer("the adaptation energies")?,
         })
     }
 }
@@ -127,8 +125,7 @@ impl GpuAdapter {
                 self.state = None;
                 let state = State::new(&self.engine.gpu, w, h)?;
                 let (params, _, ia_cone, ia_rod) = self.engine.buffers();
-                let bindings =
-                    [(0, params), (12, ia_cone), (13, ia_rod), (16, &state.cone), (17, &state.rod), (18, &state.extra)];
+                let bindings = [(0, params), (12, ia_cone), (13, ia_rod), (16, &state.cone), (17, &state.rod)];
                 self.engine.gpu.dispatch(&mut enc, Pass::Settle, &bindings, (w * h) as u32);
                 self.engine.gpu.submit_and_wait(enc)?;
                 self.state = Some(state);
@@ -199,7 +196,6 @@ impl GpuAdapter {
             (binding, out.buffer()),
             (16, &state.cone),
             (17, &state.rod),
-            (18, &state.extra),
         ];
         gpu.dispatch(&mut enc, pass, &bindings, (w * h) as u32);
         out.copy(&mut enc, (w * h) as u64 * kind.bytes_per_pixel());
@@ -263,6 +259,6 @@ impl GpuAdapter {
 
     /// Bytes of adaptation state held on the device (one frame's worth, whatever the length of the sequence).
     pub fn state_bytes(&self) -> usize {
-        self.state.as_ref().map_or(0, |s| 48 * s.width * s.height)
+        self.state.as_ref().map_or(0, |s| 32 * s.width * s.height)
     }
 }

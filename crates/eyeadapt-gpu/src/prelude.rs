@@ -3,7 +3,6 @@
 //! model's public constants as WGSL `const` declarations ahead of the sources. Parameters a user can change (the
 //! receptors' `alpha` and `beta`, the display) travel in a uniform buffer instead, from the operator itself.
 
-use eyeadapt_model::adapter::RETARGET_BAND;
 use eyeadapt_model::calibration::MAX_SCENE_LUMINANCE;
 use eyeadapt_model::colour::{PHOTOPIC_FROM_WORKING, SCOTOPIC_FROM_WORKING};
 use eyeadapt_model::display::{SRGB_GAMMA, SRGB_LINEAR_LIMIT, SRGB_LINEAR_SLOPE, SRGB_OFFSET, SRGB_SCALE};
@@ -56,8 +55,8 @@ pub fn constants() -> String {
     f("SRGB_SCALE", SRGB_SCALE);
     f("SRGB_OFFSET", SRGB_OFFSET);
     // The time course (temporal.wgsl): Table 1, Eq. (16), (17) and the fitted course's phases.
-    f("RETARGET_LOW", RETARGET_BAND.0);
-    f("RETARGET_HIGH", RETARGET_BAND.1);
+    f("MIN_FRACTION", temporal::MIN_FRACTION as f32);
+    f("MAX_LN_RATIO", temporal::MAX_LN_RATIO as f32);
     f("TAU_CONE", temporal::TAU_CONE as f32);
     f("TAU_ROD", temporal::TAU_ROD as f32);
     f("RHO_CONE", temporal::RHO_CONE as f32);

@@ -1,13 +1,6 @@
 //! The GPU adapter against the CPU's [`Adapter`] through the time course to 8-bit sRGB: on the frames of a
 //! sequence, and on a still seen at times through dark and light adaptation with both courses, each frame within
 //! one step at the 99th percentile and two at most.
-//!
-//! Two at most but for pixels on the edge of the adapter's retarget band: a new target within
-//! `RETARGET_TOLERANCE` of the course's anchor only moves `sigma_fin`, a larger one restarts the course's clock. The
-//! choice is a step, so a target within f32 rounding of the band's edge (both paths' adaptation luminances agree to
-//! about 1e-6) may go either way on either path, and that pixel then follows another course until it ends. On the
-//! sequence below those are 2 to 6 pixels of 3.2 million (their cone targets 1.0512699 and 1.0512710 times the
-//! anchor, the edge 1.0512711); the test allows 1 in 100 000.
 
 mod common;
 
@@ -17,21 +10,12 @@ use eyeadapt_model::filter::BilateralGrid;
 use eyeadapt_model::temporal::TimeCourse;
 use eyeadapt_model::{Adapter, Frame, StaticOperator};
 
-/// Pixels allowed more than two steps off, per pixel of a frame: those on the retarget band's edge (module doc).
-const BAND_EDGE_SHARE: f64 = 1e-5;
-
 /// Frames compared: (label, CPU codes, GPU codes).
 fn compare(label: &str, cpu: &[u8], gpu: &[u8]) {
     let (p99, max, mean) = common::steps(gpu, cpu);
-    let pixels = gpu.len() / 3;
-    let off = gpu.chunks(3).zip(cpu.chunks(3)).filter(|(a, b)| a.iter().zip(*b).any(|(x, y)| x.abs_diff(*y) > 2));
-    let off = off.count();
-    println!("{label:<40} {p99:>4} {max:>4} {mean:>9.6} {off:>4} of {pixels}");
+    println!("{label:<40} {p99:>4} {max:>4} {mean:>9.6}");
     assert!(p99 <= 1, "{label}: p99 {p99} steps from the CPU's");
-    assert!(
-        off as f64 <= BAND_EDGE_SHARE * pixels as f64,
-        "{label}: {off} of {pixels} pixels more than 2 steps from the CPU's (max {max})"
-    );
+    assert!(max <= 2, "{label}: a pixel {max} steps from the CPU's");
 }
 
 fn codes(op: &StaticOperator, display: Frame) -> Vec<u8> {
@@ -49,21 +33,25 @@ fn sequence_frames_within_one_8bit_step_at_p99_of_the_cpu() {
     let scale =
         eyeadapt_model::calibration::resolve(Default::default(), first.info.calibration, &first.frame).unwrap().scale;
     let op = StaticOperator::default();
-    let course = TimeCourse::Paper;
-    let mut cpu = Adapter::new(op, &BilateralGrid::DEFAULT, course).unwrap();
-    let mut on_gpu = GpuAdapter::new(gpu, op, course).unwrap();
-    // Dark adaptation from a bright field: the first frames fall along Eq. (14).
-    cpu.pre_adapt(PreAdaptation::Luminance(1000.0), 300.0, 0.0).unwrap();
-    on_gpu.pre_adapt(PreAdaptation::Luminance(1000.0), 300.0, 0.0).unwrap();
-    println!("{:<40} {:>4} {:>4} {:>9} {:>4}", "frame", "p99", "max", "mean", "> 2 steps");
-    for (i, path) in files.iter().enumerate() {
-        let mut frame = eyeadapt_io::read(path, &Default::default()).unwrap().frame;
-        eyeadapt_model::calibration::to_luminance(&mut frame, scale);
-        // Frames 0.5 s apart: the early, fast part of the course.
-        let t = 0.5 * i as f64 + 0.25;
-        let c = codes(&op, cpu.process(&frame, t).unwrap().display);
-        let g = on_gpu.process_sdr8(&frame, t).unwrap();
-        compare(&format!("{} at {t} s", path.file_name().unwrap().to_string_lossy()), &c, &g);
+    // The frames forward 0.5 s apart (the early, fast part of the course), then four of them back at later times
+    // (the ball moving back: targets crossing the eye's state, courses kept and started on both systems).
+    let mut times: Vec<(usize, f64)> = (0..files.len()).map(|i| (i, 0.5 * i as f64 + 0.25)).collect();
+    times.extend([10.0, 30.0, 90.0, 650.0].iter().enumerate().map(|(k, &t)| (files.len() - 2 - k, t)));
+    for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+        let mut cpu = Adapter::new(op, &BilateralGrid::DEFAULT, course).unwrap();
+        let mut on_gpu = GpuAdapter::new(gpu.clone(), op, course).unwrap();
+        // Dark adaptation from a bright field: the first frames fall along Eq. (14).
+        cpu.pre_adapt(PreAdaptation::Luminance(1000.0), 300.0, 0.0).unwrap();
+        on_gpu.pre_adapt(PreAdaptation::Luminance(1000.0), 300.0, 0.0).unwrap();
+        println!("{:<40} {:>4} {:>4} {:>9}", "frame", "p99", "max", "mean");
+        for &(i, t) in &times {
+            let mut frame = eyeadapt_io::read(&files[i], &Default::default()).unwrap().frame;
+            eyeadapt_model::calibration::to_luminance(&mut frame, scale);
+            let c = codes(&op, cpu.process(&frame, t).unwrap().display);
+            let g = on_gpu.process_sdr8(&frame, t).unwrap();
+            let name = files[i].file_name().unwrap().to_string_lossy().into_owned();
+            compare(&format!("{course:?} {name} at {t} s"), &c, &g);
+        }
     }
 }
 

@@ -46,6 +46,12 @@ pub const RHO_ROD: f64 = 180.0;
 /// The cap on the pre-adaptation energy `E` of Eq. (16), cd/m²·s (Mote and Riopelle 1953, 3320 mL·s).
 pub const MAX_ENERGY: f64 = 10567.0;
 
+/// The least share of the way still to go that [`TimeCourse::origin`] divides by.
+pub const MIN_FRACTION: f64 = 1e-6;
+
+/// The farthest a course's start lies from its end, as `|ln(sigma_in / sigma_fin)|` (17 decades).
+pub const MAX_LN_RATIO: f64 = 40.0;
+
 /// Which photoreceptor system a curve is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum System {
@@ -220,6 +226,49 @@ fn rod_time_to_fall(fall: f64) -> f64 {
         + if fall <= s2 { fall / Fitted::ROD_S2 } else { Fitted::ROD_S2_LENGTH + (fall - s2) / Fitted::ROD_S3 }
 }
 
+/// The rods' easing into `sigma_fin`: `e ln(1 + e^(d / e))` with `e` = [`Fitted::ROD_EASE`], `d` log10 units above
+/// it (the rods' `log10 sigma` before the easing).
+#[inline]
+fn rod_ease(d: f64) -> f64 {
+    let (e, x) = (Fitted::ROD_EASE, d / Fitted::ROD_EASE);
+    // Past 20 widths `ln(1 + e^x)` is `x` to 2e-9.
+    if x > 20.0 {
+        d
+    } else {
+        e * ln(1.0 + exp(x))
+    }
+}
+
+/// The derivative of [`rod_ease`]: the logistic function of `d / e`.
+#[inline]
+fn rod_ease_slope(d: f64) -> f64 {
+    1.0 / (1.0 + exp(-d / Fitted::ROD_EASE))
+}
+
+/// The distance `L` (log10 units) at the start of a fitted rod course in the dark that, after a fall of `fall`,
+/// still has `left` to go: `L ease(L - fall) / ease(L) = left` ([`fitted_fraction`] times `L`), by Newton's method
+/// from `fall + left`, where the solution lies for distances large against the easing. The left side rises with
+/// `L` and is at most `L`, so `L >= left`.
+fn rod_distance(left: f64, fall: f64) -> f64 {
+    if fall <= 0.0 || left <= 0.0 {
+        return left.max(0.0);
+    }
+    let mut l = fall + left;
+    for _ in 0..12 {
+        let (ease_l, ease_d) = (rod_ease(l), rod_ease(l - fall));
+        let h = l * ease_d / ease_l;
+        let slope =
+            ease_d / ease_l + l * (rod_ease_slope(l - fall) * ease_l - ease_d * rod_ease_slope(l)) / (ease_l * ease_l);
+        let next = (l - (h - left) / slope).max(left);
+        let done = (next - l).abs() <= 1e-7 * l;
+        l = next;
+        if done {
+            break;
+        }
+    }
+    l
+}
+
 /// The fitted time course: `f(t)` as a fraction of the distance in `log sigma` still to go (see [`Fitted`]);
 /// `log_ratio` is that distance at the start, `|log10(sigma_in / sigma_fin)|` (the rod branch runs at fixed rates).
 #[inline]
@@ -234,9 +283,7 @@ pub fn fitted_fraction(system: System, direction: Direction, t: f64, energy: f64
                 return 1.0;
             }
             // The share of the log distance still to go: softplus(d0 - fall) over its value at the start.
-            let e = Fitted::ROD_EASE;
-            let soft = |d: f64| e * ln(1.0 + exp(d / e)).max(d / e);
-            (soft(log_ratio - fall) / soft(log_ratio)).clamp(0.0, 1.0)
+            (rod_ease(log_ratio - fall) / rod_ease(log_ratio)).clamp(0.0, 1.0)
         }
         (Direction::Light, System::Cone) => Fitted::CONE_LIGHT.iter().map(|&(w, tau)| w * exp(-t / tau)).sum(),
         (Direction::Light, System::Rod) => Fitted::ROD_LIGHT.iter().map(|&(w, tau)| w * exp(-t / tau)).sum(),
@@ -269,6 +316,66 @@ impl TimeCourse {
                 sigma_fin * crate::fastmath::exp(f as f32 * ln_ratio)
             }
         }
+    }
+
+    /// The latest time, up to `t`, at which a course towards `sigma_fin` can stand at `sigma_now` from a start
+    /// [`TimeCourse::origin`] can give: within [`MAX_LN_RATIO`] of `sigma_fin` for the fitted course (`f` at least
+    /// `|ln(sigma_now / sigma_fin)| / MAX_LN_RATIO`), and above 0 for the paper's light course, linear in sigma
+    /// (`sigma_t >= sigma_fin (1 - f)`, so `f` at least `1 - sigma_now / sigma_fin`). The paper's dark course and
+    /// the fitted rods in the dark reach any `sigma_now` at any time.
+    pub fn latest_clock(self, system: System, t: f64, energy: f64, sigma_now: f32, sigma_fin: f32) -> f64 {
+        let direction = if sigma_fin < sigma_now { Direction::Dark } else { Direction::Light };
+        let (now, fin) = (f64::from(sigma_now), f64::from(sigma_fin));
+        let least = match (self, direction, system) {
+            (Self::Paper, Direction::Light, _) => 1.0 - now / fin,
+            (Self::Paper, Direction::Dark, _) | (Self::Fitted, Direction::Dark, System::Rod) => return t,
+            (Self::Fitted, _, _) => (now / fin).ln().abs() / MAX_LN_RATIO,
+        };
+        let f = |t: f64| self.fraction(system, direction, t, energy, 0.0);
+        if f(t) >= least {
+            return t;
+        }
+        // `f` falls from 1 at 0: bisect for the last time it is at `least`.
+        let (mut early, mut late) = (0.0, t);
+        for _ in 0..48 {
+            let mid = 0.5 * (early + late);
+            if f(mid) >= least {
+                early = mid;
+            } else {
+                late = mid;
+            }
+        }
+        early
+    }
+
+    /// The `sigma_in` of a course towards `sigma_fin` that stands at `sigma_now` `t` seconds after it began:
+    /// [`TimeCourse::interpolate`] solved for its start, so that a course can take a new `sigma_fin` and keep its
+    /// clock without `sigma_t` jumping (docs/time.md (The state kept per pixel)). The direction is that from
+    /// `sigma_now` to `sigma_fin`. Where the course is all but over at `t` (`f` below [`MIN_FRACTION`]) the start
+    /// is the one `f = MIN_FRACTION` would need, a jump towards `sigma_fin` that vanishes as `f` reaches it; the
+    /// start is kept within [`MAX_LN_RATIO`] of `sigma_fin` and above 0.
+    pub fn origin(self, system: System, t: f64, energy: f64, sigma_now: f32, sigma_fin: f32) -> f32 {
+        if sigma_now == sigma_fin {
+            return sigma_fin;
+        }
+        let direction = if sigma_fin < sigma_now { Direction::Dark } else { Direction::Light };
+        let (now, fin) = (f64::from(sigma_now), f64::from(sigma_fin));
+        let ln_in = match self {
+            Self::Paper => {
+                let f = paper_fraction(system, direction, t, energy).max(MIN_FRACTION);
+                return (fin + (now - fin) / f).max(fin * (-MAX_LN_RATIO).exp()) as f32;
+            }
+            Self::Fitted => {
+                let ln_now = ln(now / fin);
+                if (direction, system) == (Direction::Dark, System::Rod) {
+                    let fall = rod_fall(t.max(0.0), strength(energy));
+                    rod_distance(ln_now * std::f64::consts::LOG10_E, fall) * std::f64::consts::LN_10
+                } else {
+                    ln_now / fitted_fraction(system, direction, t, energy, 0.0).max(MIN_FRACTION)
+                }
+            }
+        };
+        (fin * ln_in.clamp(-MAX_LN_RATIO, MAX_LN_RATIO).exp()) as f32
     }
 
     /// Seconds after which the course is taken as ended (`sigma_t = sigma_fin`): `f` is below 10^-6 there for
@@ -392,6 +499,61 @@ mod tests {
                         assert!(f < 1e-6, "{system:?} {direction:?} E {energy} ratio {log_ratio}: {f}");
                     }
                 }
+            }
+        }
+    }
+
+    /// `sigma_t` of the course from `sigma_in` to `sigma_fin` after `t` seconds, as the adapter computes it.
+    fn sigma_after(course: TimeCourse, system: System, t: f64, energy: f64, sigma_in: f32, sigma_fin: f32) -> f32 {
+        let ln_ratio = crate::fastmath::ln(sigma_in / sigma_fin);
+        let log_ratio = f64::from(ln_ratio.abs() * std::f32::consts::LOG10_E);
+        let direction = if sigma_fin < sigma_in { Direction::Dark } else { Direction::Light };
+        let f = course.fraction(system, direction, t, energy, log_ratio);
+        course.interpolate(sigma_in, sigma_fin, ln_ratio, f)
+    }
+
+    #[test]
+    fn a_course_from_its_origin_passes_through_the_point_it_was_solved_for() {
+        // Both courses, both systems, both directions, early and late on the curves (the fitted rods before, in
+        // and after their delay, at S2 and at S3), from a few percent to four decades still to go.
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            for system in [System::Cone, System::Rod] {
+                for t in [0.5, 1.05, 3.0, 30.0, 130.0, 400.0, 700.0, 1500.0] {
+                    for energy in [0.0, 3000.0, MAX_ENERGY] {
+                        for ratio in [1.03f32, 3.0, 1e4, 1.0 / 1.03, 1.0 / 3.0, 1e-4] {
+                            let fin = 0.8f32;
+                            let now = fin * ratio;
+                            let t = course.latest_clock(system, t, energy, now, fin);
+                            let start = course.origin(system, t, energy, now, fin);
+                            let back = sigma_after(course, system, t, energy, start, fin);
+                            let what = format!("{course:?} {system:?} t {t} E {energy} ratio {ratio}");
+                            assert!(start.is_finite() && start > 0.0, "{what}: start {start}");
+                            let beyond = if ratio > 1.0 { start >= now } else { start <= now };
+                            assert!(beyond, "{what}: the start {start} lies beyond sigma_now");
+                            // Where the curve is all but over the start is bounded (MIN_FRACTION), sigma_t nearer
+                            // the end: only there may it come back short of `now`.
+                            let direction = if ratio > 1.0 { Direction::Dark } else { Direction::Light };
+                            if course.fraction(system, direction, t, energy, 1.0) > 1e-4 {
+                                assert!((back / now - 1.0).abs() < 2e-5, "{what}: {back} instead of {now}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_fitted_rods_distance_solves_its_equation() {
+        // L ease(L - fall) / ease(L) = left, with the fall and the distance left from tiny to large against the
+        // easing's 0.1 log10 units.
+        for fall in [1e-4, 0.03, 0.1, 0.5, 2.0, 4.0] {
+            for left in [1e-5, 0.01, 0.1, 0.3, 1.0, 3.0, 6.0] {
+                let l = rod_distance(left, fall);
+                let back = l * rod_ease(l - fall) / rod_ease(l);
+                assert!(l >= left, "fall {fall} left {left}: L {l}");
+                // Within f32's resolution of the easing, `ln(1 + e^x)` for small `e^x`.
+                assert!((back - left).abs() < 1e-4 * left + 1e-8, "fall {fall} left {left}: L {l} gives {back}");
             }
         }
     }

@@ -68,11 +68,10 @@ struct Grid {
 @group(0) @binding(13) var<storage, read> ia_rod: array<f32>;
 @group(0) @binding(14) var<storage, read_write> display: array<f32>;
 @group(0) @binding(15) var<storage, read_write> sdr: array<u32>;
-// The adapter's state (temporal.wgsl): per pixel, for cones and rods, (sigma_in, sigma_fin, anchor, start) and
-// (energy, direction), kept on the device across frames.
+// The adapter's state (temporal.wgsl): per pixel, for cones and rods, (sigma_in, sigma_fin, start, energy), kept
+// on the device across frames.
 @group(0) @binding(16) var<storage, read_write> course_cone: array<vec4<f32>>;
 @group(0) @binding(17) var<storage, read_write> course_rod: array<vec4<f32>>;
-@group(0) @binding(18) var<storage, read_write> extra: array<vec4<f32>>;
 
 // The invocation's index in a dispatch of WORKGROUP-wide groups laid out in x, then y (a large dispatch needs both).
 fn invocation(group: vec3<u32>, groups: vec3<u32>, local: u32) -> u32 {

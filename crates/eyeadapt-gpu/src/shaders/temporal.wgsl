@@ -6,14 +6,15 @@
 struct Course {
     sigma_in: f32,
     sigma_fin: f32,
-    // The target that started this course: retargets are measured against it.
-    anchor: f32,
-    // Time the course began, s (an f32, as on the CPU).
+    // Time the course began, s (an f32, as on the CPU): the clock of its curve.
     start: f32,
     // Pre-adaptation energy E of Eq. (16), cd/m²·s.
     energy: f32,
-    // 0 dark (Eq. 14), 1 light (Eq. 15).
-    light: bool,
+}
+
+// Dark (Eq. 14) if sigma_fin < sigma_in, light (Eq. 15) if above.
+fn is_light(c: Course) -> bool {
+    return !(c.sigma_fin < c.sigma_in);
 }
 
 // Eq. (17): K = 12 - 0.0006 E, E capped at MAX_ENERGY.
@@ -78,6 +79,41 @@ fn rod_time_to_fall(fall: f32) -> f32 {
     return ROD_DELAY_1 + ROD_S2_LENGTH + (fall - s2) / ROD_S3;
 }
 
+// The rods' easing into sigma_fin: e ln(1 + e^(d / e)), e = ROD_EASE; past 20 widths, d.
+fn rod_ease(d: f32) -> f32 {
+    let x = d / ROD_EASE;
+    if x > 20.0 {
+        return d;
+    }
+    return ROD_EASE * log(1.0 + exp(x));
+}
+
+fn rod_ease_slope(d: f32) -> f32 {
+    return 1.0 / (1.0 + exp(-d / ROD_EASE));
+}
+
+// The distance L at the start of a fitted rod course in the dark that, after a fall of `fall`, still has `left` to
+// go: L ease(L - fall) / ease(L) = left, by Newton's method from fall + left (temporal::rod_distance).
+fn rod_distance(left: f32, fall: f32) -> f32 {
+    if fall <= 0.0 || left <= 0.0 {
+        return max(left, 0.0);
+    }
+    var l = fall + left;
+    for (var k = 0; k < 12; k++) {
+        let ease_l = rod_ease(l);
+        let ease_d = rod_ease(l - fall);
+        let h = l * ease_d / ease_l;
+        let slope = ease_d / ease_l + l * (rod_ease_slope(l - fall) * ease_l - ease_d * rod_ease_slope(l)) / (ease_l * ease_l);
+        let next = max(l - (h - left) / slope, left);
+        let done = abs(next - l) <= 1e-7 * l;
+        l = next;
+        if done {
+            break;
+        }
+    }
+    return l;
+}
+
 // The fitted time course: the fraction of the distance in log sigma still to go (eyeadapt_model::temporal::Fitted).
 fn fitted_fraction(rod: bool, light: bool, t_in: f32, energy: f32, log_ratio: f32) -> f32 {
     let t = max(t_in, 0.0);
@@ -96,10 +132,68 @@ fn fitted_fraction(rod: bool, light: bool, t_in: f32, energy: f32, log_ratio: f3
         return 1.0;
     }
     // The share of the log distance still to go: softplus(d0 - fall) over its value at the start.
-    let d = log_ratio - fall;
-    let soft_d = ROD_EASE * max(log(1.0 + exp(d / ROD_EASE)), d / ROD_EASE);
-    let soft_0 = ROD_EASE * max(log(1.0 + exp(log_ratio / ROD_EASE)), log_ratio / ROD_EASE);
-    return clamp(soft_d / soft_0, 0.0, 1.0);
+    return clamp(rod_ease(log_ratio - fall) / rod_ease(log_ratio), 0.0, 1.0);
+}
+
+// f(t) of the course in use (TimeCourse::fraction).
+fn fraction(rod: bool, light: bool, t: f32, energy: f32, log_ratio: f32) -> f32 {
+    if frame.course == 0u {
+        return paper_fraction(rod, light, t, energy);
+    }
+    return fitted_fraction(rod, light, t, energy, log_ratio);
+}
+
+// TimeCourse::latest_clock: the latest time, up to `t`, at which a course towards `fin` can stand at `now` from a
+// start `origin` can give (above 0 on the paper's light course, linear in sigma; within MAX_LN_RATIO on the fitted).
+fn latest_clock(rod: bool, t: f32, energy: f32, now: f32, fin: f32) -> f32 {
+    let light = !(fin < now);
+    var least: f32;
+    if frame.course == 0u {
+        if !light {
+            return t;
+        }
+        least = 1.0 - now / fin;
+    } else {
+        if rod && !light {
+            return t;
+        }
+        least = abs(log(now / fin)) / MAX_LN_RATIO;
+    }
+    if fraction(rod, light, t, energy, 0.0) >= least {
+        return t;
+    }
+    var early = 0.0;
+    var late = t;
+    for (var k = 0; k < 48; k++) {
+        let mid = 0.5 * (early + late);
+        if fraction(rod, light, mid, energy, 0.0) >= least {
+            early = mid;
+        } else {
+            late = mid;
+        }
+    }
+    return early;
+}
+
+// TimeCourse::origin: the sigma_in of a course towards `fin` that stands at `now` `t` seconds after it began.
+fn origin(rod: bool, t: f32, energy: f32, now: f32, fin: f32) -> f32 {
+    if now == fin {
+        return fin;
+    }
+    let light = !(fin < now);
+    if frame.course == 0u {
+        let f = max(paper_fraction(rod, light, t, energy), MIN_FRACTION);
+        return max(fin + (now - fin) / f, fin * exp(-MAX_LN_RATIO));
+    }
+    let ln_now = log(now / fin);
+    var ln_in: f32;
+    if rod && !light {
+        let fall = rod_fall(max(t, 0.0), clamp(energy, 0.0, MAX_ENERGY) / MAX_ENERGY);
+        ln_in = rod_distance(ln_now * LOG10_E, fall) / LOG10_E;
+    } else {
+        ln_in = ln_now / max(fitted_fraction(rod, light, t, energy, 0.0), MIN_FRACTION);
+    }
+    return fin * exp(clamp(ln_in, -MAX_LN_RATIO, MAX_LN_RATIO));
 }
 
 // Seconds after which a course of `log_ratio` log10 units is taken as ended (TimeCourse::length).
@@ -121,11 +215,10 @@ fn sigma_at(c: Course, elapsed: f32, rod: bool) -> f32 {
     if elapsed >= course_length(log_ratio) {
         return c.sigma_fin;
     }
+    let f = fraction(rod, is_light(c), elapsed, c.energy, log_ratio);
     if frame.course == 0u {
-        let f = paper_fraction(rod, c.light, elapsed, c.energy);
         return c.sigma_fin + f * (c.sigma_in - c.sigma_fin);
     }
-    let f = fitted_fraction(rod, c.light, elapsed, c.energy, log_ratio);
     if f >= 1.0 {
         return c.sigma_in;
     }
@@ -159,55 +252,53 @@ struct Updated {
     sigma: f32,
 }
 
-// Course::update: take the frame's target sigma; returns the course and sigma_t. A target within the retarget band
-// of the anchor only moves sigma_fin; a larger change starts a new course from sigma_t at the change, so sigma_t
-// never jumps, with the energy E = I t_pre of Eq. (16).
+// Course::update: take the frame's target sigma; returns the course and sigma_t. The course goes on from sigma_t
+// at the change towards the target, its start solved for (origin): on the old clock while the target lies the way
+// the course was heading, set back only as far as a reachable start needs (latest_clock); a target on the other
+// side of sigma_t, or a course that has ended, starts a new clock with the energy E = I t_pre of Eq. (16).
 fn update(course: Course, goal: f32, rod: bool, alpha: f32, beta: f32) -> Updated {
     var c = course;
     let now = sigma_at(c, since_start(c.start), rod);
     if now == c.sigma_fin {
         c.sigma_in = now;
     }
-    let ratio = goal / c.anchor;
-    if ratio >= RETARGET_LOW && ratio <= RETARGET_HIGH {
-        if goal == c.sigma_fin {
-            return Updated(c, now);
-        }
-        c.sigma_fin = goal;
-        return Updated(c, sigma_at(c, since_start(c.start), rod));
+    if goal == c.sigma_fin {
+        return Updated(c, now);
     }
-    let before = change_before_frame();
     var at_change = now;
-    if before {
+    if change_before_frame() {
         at_change = sigma_at(c, change_since(c.start), rod);
     }
-    let t_pre = max(change_since(c.start), 0.0);
-    let energy = min(adaptation_luminance(at_change, alpha, beta) * t_pre, MAX_ENERGY);
-    let next = Course(at_change, goal, goal, frame.change, energy, !(goal < at_change));
-    if before {
-        return Updated(next, sigma_at(next, since_start(next.start), rod));
+    let age = max(change_since(c.start), 0.0);
+    let heading_on = at_change != c.sigma_fin && (c.sigma_fin < at_change) == (goal < at_change);
+    var clock = 0.0;
+    var energy = c.energy;
+    if heading_on {
+        clock = age;
+    } else {
+        energy = min(adaptation_luminance(at_change, alpha, beta) * age, MAX_ENERGY);
     }
-    return Updated(next, at_change);
+    // The start as an f32 time, and the clock as the course will read it from there.
+    let start = (frame.change - latest_clock(rod, clock, energy, at_change, goal)) + frame.change_rest;
+    let next = Course(origin(rod, change_since(start), energy, at_change, goal), goal, start, energy);
+    return Updated(next, sigma_at(next, since_start(next.start), rod));
 }
 
 fn load_course(i: u32, rod: bool) -> Course {
     var v = course_cone[i];
-    var e = extra[i].xy;
     if rod {
         v = course_rod[i];
-        e = extra[i].zw;
     }
-    return Course(v.x, v.y, v.z, v.w, e.x, e.y != 0.0);
+    return Course(v.x, v.y, v.z, v.w);
 }
 
 fn settled(sigma: f32, since: f32) -> Course {
-    return Course(sigma, sigma, sigma, since, 0.0, false);
+    return Course(sigma, sigma, since, 0.0);
 }
 
 fn store_courses(i: u32, cone: Course, rod: Course) {
-    course_cone[i] = vec4<f32>(cone.sigma_in, cone.sigma_fin, cone.anchor, cone.start);
-    course_rod[i] = vec4<f32>(rod.sigma_in, rod.sigma_fin, rod.anchor, rod.start);
-    extra[i] = vec4<f32>(cone.energy, select(0.0, 1.0, cone.light), rod.energy, select(0.0, 1.0, rod.light));
+    course_cone[i] = vec4<f32>(cone.sigma_in, cone.sigma_fin, cone.start, cone.energy);
+    course_rod[i] = vec4<f32>(rod.sigma_in, rod.sigma_fin, rod.start, rod.energy);
 }
 
 // One pixel of Adapter::process: the targets (Eq. 4, 11) from the frame's adaptation maps, both courses updated,
