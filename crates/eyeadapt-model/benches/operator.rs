@@ -70,23 +70,31 @@ fn bench(c: &mut Criterion) {
     }
     g.finish();
 
-    // One step of the time-dependent operator at 1080p, mid-way through dark adaptation (every pixel on a course).
+    // One step of the time-dependent operator at 1080p, mid-way through dark adaptation (every pixel on a course):
+    // a constant scene (the courses run on), and one 0.5% dimmer every frame (every target changes, as in video).
     let mut g = c.benchmark_group("adapter");
     g.sample_size(10);
     let (w, h) = (1920, 1080);
     let lit = scene(w, h);
     let dark = Frame::new(w, h, lit.pixels().iter().map(|p| p.map(|c| c * 1e-3)).collect()).unwrap();
     let grid = BilateralGrid::default();
-    for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+    for (course, changing) in [TimeCourse::Paper, TimeCourse::Fitted].into_iter().flat_map(|c| [(c, false), (c, true)])
+    {
         let mut adapter = Adapter::new(op, &grid, course).unwrap();
         adapter.process(&lit, 0.0).unwrap();
         adapter.process(&dark, 1.0).unwrap();
-        let mut t = 1.0;
+        let (mut t, mut scale) = (1.0, 1.0f32);
         g.throughput(Throughput::Elements((w * h) as u64));
-        g.bench_function(BenchmarkId::new(format!("{course:?}"), "1920x1080"), |b| {
+        let name = if changing { "1920x1080 changing" } else { "1920x1080" };
+        g.bench_function(BenchmarkId::new(format!("{course:?}"), name), |b| {
             // The frame's copy is made outside the timed part: the adapter turns it into the display frame.
             b.iter_batched(
-                || dark.clone(),
+                || {
+                    if changing {
+                        scale *= 0.995;
+                    }
+                    Frame::new(w, h, dark.pixels().iter().map(|p| p.map(|c| c * scale)).collect()).unwrap()
+                },
                 |frame| {
                     t += 1.0 / 30.0;
                     adapter.process_owned(frame, t).unwrap()
