@@ -20,6 +20,13 @@ use crate::photoreceptor::Receptor;
 use crate::temporal::{Direction, System, TimeCourse, MAX_ENERGY};
 use crate::{colour, fastmath, schedule, Mapped, ModelError, StaticOperator};
 
+/// A point on a course: `sigma_t`, and `f`, the share of the way still to go there (0 once the course has ended).
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    sigma: f32,
+    f: f64,
+}
+
 /// One photoreceptor system's course at one pixel: dark if `sigma_fin < sigma_in`, light if above.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Course {
@@ -48,17 +55,22 @@ impl Course {
 
     /// `sigma_t` at time `t` (Eq. 14, 15).
     fn sigma_at(&self, t: f64, system: System, course: TimeCourse) -> f32 {
+        self.at(t, system, course).sigma
+    }
+
+    /// `sigma_t` at time `t` and the share of the way still to go there.
+    fn at(&self, t: f64, system: System, course: TimeCourse) -> Point {
         if self.sigma_in == self.sigma_fin {
-            return self.sigma_fin;
+            return Point { sigma: self.sigma_fin, f: 0.0 };
         }
         let ln_ratio = fastmath::ln(self.sigma_in / self.sigma_fin);
         let log_ratio = f64::from(ln_ratio.abs() * std::f32::consts::LOG10_E);
         let elapsed = t - f64::from(self.start);
         if elapsed >= course.length(log_ratio) {
-            return self.sigma_fin;
+            return Point { sigma: self.sigma_fin, f: 0.0 };
         }
         let f = course.fraction(system, self.direction(), elapsed, f64::from(self.energy), log_ratio);
-        course.interpolate(self.sigma_in, self.sigma_fin, ln_ratio, f)
+        Point { sigma: course.interpolate(self.sigma_in, self.sigma_fin, ln_ratio, f), f }
     }
 
     /// Take the frame's target `sigma` at time `t`; returns `sigma_t`. A changed target is taken at `change`
@@ -82,32 +94,50 @@ impl Course {
         receptor: &Receptor,
         course: TimeCourse,
     ) -> f32 {
-        let now = self.sigma_at(t, system, course);
+        let here = self.at(t, system, course);
+        let now = here.sigma;
         if now == self.sigma_fin {
             self.sigma_in = now; // the course has ended: later frames skip the time-course arithmetic
         }
         if target == self.sigma_fin {
             return now; // nothing changed: the same course at the same time
         }
-        let at_change = if change < t { self.sigma_at(change, system, course) } else { now };
+        let at = if change < t { self.at(change, system, course) } else { here };
+        let at_change = at.sigma;
         let age = (change - f64::from(self.start)).max(0.0);
         let heading_on = at_change != self.sigma_fin && (self.sigma_fin < at_change) == (target < at_change);
-        let (clock, energy) = if heading_on {
-            (age, f64::from(self.energy))
+        *self = if heading_on {
+            self.heading_on(target, change, age, at, system, course)
         } else {
             // Eq. (16): E = I * t_pre, the pixel's adaptation luminance times the time it has spent on its course.
-            (0.0, (f64::from(receptor.adaptation_luminance(at_change)) * age).min(MAX_ENERGY))
+            let energy = (f64::from(receptor.adaptation_luminance(at_change)) * age).min(MAX_ENERGY);
+            // A new clock: `f = 1` at its start, so the course starts where the eye is.
+            Self { sigma_in: at_change, sigma_fin: target, start: change as f32, energy: energy as f32 }
         };
-        let start = (change - course.latest_clock(system, clock, energy, at_change, target)) as f32;
-        // The clock as the course will read it, from its f32 start.
-        let clock = change - f64::from(start);
-        *self = Self {
-            sigma_in: course.origin(system, clock, energy, at_change, target),
-            sigma_fin: target,
-            start,
-            energy: energy as f32,
+        // Solved to pass through `at_change` at the change (but where `origin` bounds the start: a course all but
+        // over, which the next frame shows at its end).
+        if change < t {
+            self.sigma_at(t, system, course)
+        } else {
+            at_change
+        }
+    }
+
+    /// The course towards `target` that goes on from `at` (the point on this course at the change, `age` into it)
+    /// on this course's clock, set back only where [`TimeCourse::latest_clock`] must.
+    fn heading_on(&self, target: f32, change: f64, age: f64, at: Point, system: System, course: TimeCourse) -> Self {
+        let energy = f64::from(self.energy);
+        let clock = course.latest_clock(system, age, energy, at.f, at.sigma, target);
+        let (start, clock, f) = if clock == age {
+            (self.start, age, at.f)
+        } else {
+            // The clock as the course will read it, from its f32 start.
+            let start = (change - clock) as f32;
+            let clock = change - f64::from(start);
+            (start, clock, course.fraction(system, self.direction(), clock, energy, 0.0))
         };
-        self.sigma_at(t, system, course)
+        let sigma_in = course.origin(system, clock, energy, f, at.sigma, target);
+        Self { sigma_in, sigma_fin: target, start, energy: self.energy }
     }
 }
 

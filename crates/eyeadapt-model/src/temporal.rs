@@ -245,15 +245,32 @@ fn rod_ease_slope(d: f64) -> f64 {
     1.0 / (1.0 + exp(-d / Fitted::ROD_EASE))
 }
 
+/// The inverse of [`rod_ease`]: `d + e ln(1 - e^(-d / e))` for `d > 0`.
+#[inline]
+fn rod_unease(d: f64) -> f64 {
+    let x = d / Fitted::ROD_EASE;
+    if x > 20.0 {
+        d
+    } else {
+        // Bounded below where `1 - e^-x` rounds to 0: the caller raises the result to `d` there.
+        d + Fitted::ROD_EASE * ln((1.0 - exp(-x)).max(1e-30))
+    }
+}
+
 /// The distance `L` (log10 units) at the start of a fitted rod course in the dark that, after a fall of `fall`,
-/// still has `left` to go: `L ease(L - fall) / ease(L) = left` ([`fitted_fraction`] times `L`), by Newton's method
-/// from `fall + left`, where the solution lies for distances large against the easing. The left side rises with
-/// `L` and is at most `L`, so `L >= left`.
+/// still has `left` to go: `L ease(L - fall) / ease(L) = left` ([`fitted_fraction`] times `L`). Exact where `L`
+/// is large against the easing (`ease(L) = L`), else by Newton's method from there. The left side rises with `L`
+/// and is at most `L`, so `L >= left`.
 fn rod_distance(left: f64, fall: f64) -> f64 {
     if fall <= 0.0 || left <= 0.0 {
         return left.max(0.0);
     }
-    let mut l = fall + left;
+    // With `ease(L) = L` (past 20 widths) the equation is `ease(L - fall) = left`, solved exactly.
+    let mut l = fall + rod_unease(left);
+    if l / Fitted::ROD_EASE > 20.0 {
+        return l;
+    }
+    l = l.max(left);
     for _ in 0..12 {
         let (ease_l, ease_d) = (rod_ease(l), rod_ease(l - fall));
         let h = l * ease_d / ease_l;
@@ -322,8 +339,8 @@ impl TimeCourse {
     /// [`TimeCourse::origin`] can give: within [`MAX_LN_RATIO`] of `sigma_fin` for the fitted course (`f` at least
     /// `|ln(sigma_now / sigma_fin)| / MAX_LN_RATIO`), and above 0 for the paper's light course, linear in sigma
     /// (`sigma_t >= sigma_fin (1 - f)`, so `f` at least `1 - sigma_now / sigma_fin`). The paper's dark course and
-    /// the fitted rods in the dark reach any `sigma_now` at any time.
-    pub fn latest_clock(self, system: System, t: f64, energy: f64, sigma_now: f32, sigma_fin: f32) -> f64 {
+    /// the fitted rods in the dark reach any `sigma_now` at any time. `f_t` is the course's `f(t)`.
+    pub fn latest_clock(self, system: System, t: f64, energy: f64, f_t: f64, sigma_now: f32, sigma_fin: f32) -> f64 {
         let direction = if sigma_fin < sigma_now { Direction::Dark } else { Direction::Light };
         let (now, fin) = (f64::from(sigma_now), f64::from(sigma_fin));
         let least = match (self, direction, system) {
@@ -331,10 +348,10 @@ impl TimeCourse {
             (Self::Paper, Direction::Dark, _) | (Self::Fitted, Direction::Dark, System::Rod) => return t,
             (Self::Fitted, _, _) => (now / fin).ln().abs() / MAX_LN_RATIO,
         };
-        let f = |t: f64| self.fraction(system, direction, t, energy, 0.0);
-        if f(t) >= least {
+        if f_t >= least {
             return t;
         }
+        let f = |t: f64| self.fraction(system, direction, t, energy, 0.0);
         // `f` falls from 1 at 0: bisect for the last time it is at `least`.
         let (mut early, mut late) = (0.0, t);
         for _ in 0..48 {
@@ -351,10 +368,12 @@ impl TimeCourse {
     /// The `sigma_in` of a course towards `sigma_fin` that stands at `sigma_now` `t` seconds after it began:
     /// [`TimeCourse::interpolate`] solved for its start, so that a course can take a new `sigma_fin` and keep its
     /// clock without `sigma_t` jumping (docs/time.md (The state kept per pixel)). The direction is that from
-    /// `sigma_now` to `sigma_fin`. Where the course is all but over at `t` (`f` below [`MIN_FRACTION`]) the start
-    /// is the one `f = MIN_FRACTION` would need, a jump towards `sigma_fin` that vanishes as `f` reaches it; the
-    /// start is kept within [`MAX_LN_RATIO`] of `sigma_fin` and above 0.
-    pub fn origin(self, system: System, t: f64, energy: f64, sigma_now: f32, sigma_fin: f32) -> f32 {
+    /// `sigma_now` to `sigma_fin`; `f_t` is the course's `f(t)` (which for every curve but the fitted rods' in the
+    /// dark does not depend on the distance; those are solved for from their fall). Where the course is all but
+    /// over at `t` (`f` below [`MIN_FRACTION`]) the start is the one `f = MIN_FRACTION` would need, a jump towards
+    /// `sigma_fin` that vanishes as `f` reaches it; the start is kept within [`MAX_LN_RATIO`] of `sigma_fin` and
+    /// above 0.
+    pub fn origin(self, system: System, t: f64, energy: f64, f_t: f64, sigma_now: f32, sigma_fin: f32) -> f32 {
         if sigma_now == sigma_fin {
             return sigma_fin;
         }
@@ -362,7 +381,7 @@ impl TimeCourse {
         let (now, fin) = (f64::from(sigma_now), f64::from(sigma_fin));
         let ln_in = match self {
             Self::Paper => {
-                let f = paper_fraction(system, direction, t, energy).max(MIN_FRACTION);
+                let f = f_t.max(MIN_FRACTION);
                 return (fin + (now - fin) / f).max(fin * (-MAX_LN_RATIO).exp()) as f32;
             }
             Self::Fitted => {
@@ -371,7 +390,7 @@ impl TimeCourse {
                     let fall = rod_fall(t.max(0.0), strength(energy));
                     rod_distance(ln_now * std::f64::consts::LOG10_E, fall) * std::f64::consts::LN_10
                 } else {
-                    ln_now / fitted_fraction(system, direction, t, energy, 0.0).max(MIN_FRACTION)
+                    ln_now / f_t.max(MIN_FRACTION)
                 }
             }
         };
@@ -523,8 +542,10 @@ mod tests {
                         for ratio in [1.03f32, 3.0, 1e4, 1.0 / 1.03, 1.0 / 3.0, 1e-4] {
                             let fin = 0.8f32;
                             let now = fin * ratio;
-                            let t = course.latest_clock(system, t, energy, now, fin);
-                            let start = course.origin(system, t, energy, now, fin);
+                            let direction = if ratio > 1.0 { Direction::Dark } else { Direction::Light };
+                            let f = |t| course.fraction(system, direction, t, energy, 0.0);
+                            let t = course.latest_clock(system, t, energy, f(t), now, fin);
+                            let start = course.origin(system, t, energy, f(t), now, fin);
                             let back = sigma_after(course, system, t, energy, start, fin);
                             let what = format!("{course:?} {system:?} t {t} E {energy} ratio {ratio}");
                             assert!(start.is_finite() && start > 0.0, "{what}: start {start}");
@@ -532,8 +553,7 @@ mod tests {
                             assert!(beyond, "{what}: the start {start} lies beyond sigma_now");
                             // Where the curve is all but over the start is bounded (MIN_FRACTION), sigma_t nearer
                             // the end: only there may it come back short of `now`.
-                            let direction = if ratio > 1.0 { Direction::Dark } else { Direction::Light };
-                            if course.fraction(system, direction, t, energy, 1.0) > 1e-4 {
+                            if f(t) > 1e-4 {
                                 assert!((back / now - 1.0).abs() < 2e-5, "{what}: {back} instead of {now}");
                             }
                         }

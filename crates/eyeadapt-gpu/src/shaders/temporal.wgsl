@@ -92,13 +92,27 @@ fn rod_ease_slope(d: f32) -> f32 {
     return 1.0 / (1.0 + exp(-d / ROD_EASE));
 }
 
+// The inverse of rod_ease, d + e ln(1 - e^(-d / e)) for d > 0.
+fn rod_unease(d: f32) -> f32 {
+    let x = d / ROD_EASE;
+    if x > 20.0 {
+        return d;
+    }
+    return d + ROD_EASE * log(max(1.0 - exp(-x), 1e-30));
+}
+
 // The distance L at the start of a fitted rod course in the dark that, after a fall of `fall`, still has `left` to
-// go: L ease(L - fall) / ease(L) = left, by Newton's method from fall + left (temporal::rod_distance).
+// go: L ease(L - fall) / ease(L) = left; exact where ease(L) = L, else by Newton's method (temporal::rod_distance).
 fn rod_distance(left: f32, fall: f32) -> f32 {
     if fall <= 0.0 || left <= 0.0 {
         return max(left, 0.0);
     }
-    var l = fall + left;
+    // With ease(L) = L (past 20 widths) the equation is ease(L - fall) = left, solved exactly.
+    var l = fall + rod_unease(left);
+    if l / ROD_EASE > 20.0 {
+        return l;
+    }
+    l = max(l, left);
     for (var k = 0; k < 12; k++) {
         let ease_l = rod_ease(l);
         let ease_d = rod_ease(l - fall);
@@ -145,7 +159,7 @@ fn fraction(rod: bool, light: bool, t: f32, energy: f32, log_ratio: f32) -> f32 
 
 // TimeCourse::latest_clock: the latest time, up to `t`, at which a course towards `fin` can stand at `now` from a
 // start `origin` can give (above 0 on the paper's light course, linear in sigma; within MAX_LN_RATIO on the fitted).
-fn latest_clock(rod: bool, t: f32, energy: f32, now: f32, fin: f32) -> f32 {
+fn latest_clock(rod: bool, t: f32, energy: f32, f_t: f32, now: f32, fin: f32) -> f32 {
     let light = !(fin < now);
     var least: f32;
     if frame.course == 0u {
@@ -159,7 +173,7 @@ fn latest_clock(rod: bool, t: f32, energy: f32, now: f32, fin: f32) -> f32 {
         }
         least = abs(log(now / fin)) / MAX_LN_RATIO;
     }
-    if fraction(rod, light, t, energy, 0.0) >= least {
+    if f_t >= least {
         return t;
     }
     var early = 0.0;
@@ -175,14 +189,15 @@ fn latest_clock(rod: bool, t: f32, energy: f32, now: f32, fin: f32) -> f32 {
     return early;
 }
 
-// TimeCourse::origin: the sigma_in of a course towards `fin` that stands at `now` `t` seconds after it began.
-fn origin(rod: bool, t: f32, energy: f32, now: f32, fin: f32) -> f32 {
+// TimeCourse::origin: the sigma_in of a course towards `fin` that stands at `now` `t` seconds after it began, `f_t`
+// its f(t) (the fitted rods in the dark are solved for from their fall).
+fn origin(rod: bool, t: f32, energy: f32, f_t: f32, now: f32, fin: f32) -> f32 {
     if now == fin {
         return fin;
     }
     let light = !(fin < now);
     if frame.course == 0u {
-        let f = max(paper_fraction(rod, light, t, energy), MIN_FRACTION);
+        let f = max(f_t, MIN_FRACTION);
         return max(fin + (now - fin) / f, fin * exp(-MAX_LN_RATIO));
     }
     let ln_now = log(now / fin);
@@ -191,7 +206,7 @@ fn origin(rod: bool, t: f32, energy: f32, now: f32, fin: f32) -> f32 {
         let fall = rod_fall(max(t, 0.0), clamp(energy, 0.0, MAX_ENERGY) / MAX_ENERGY);
         ln_in = rod_distance(ln_now * LOG10_E, fall) / LOG10_E;
     } else {
-        ln_in = ln_now / max(fitted_fraction(rod, light, t, energy, 0.0), MIN_FRACTION);
+        ln_in = ln_now / max(f_t, MIN_FRACTION);
     }
     return fin * exp(clamp(ln_in, -MAX_LN_RATIO, MAX_LN_RATIO));
 }
@@ -204,28 +219,38 @@ fn course_length(log_ratio: f32) -> f32 {
     return max(rod_time_to_fall(max(log_ratio, 0.0) + FITTED_END_EASES * ROD_EASE), FITTED_MIN_LENGTH);
 }
 
-// sigma_t at `elapsed` seconds into the course (Eq. 14, 15; TimeCourse::interpolate): linear in sigma for the paper,
-// in log sigma for the fitted course.
-fn sigma_at(c: Course, elapsed: f32, rod: bool) -> f32 {
+// sigma_t at `elapsed` seconds into the course and the share of the way still to go there, f (0 once the course
+// has ended): Course::at (Eq. 14, 15; TimeCourse::interpolate), linear in sigma for the paper, in log sigma for
+// the fitted course.
+struct Point {
+    sigma: f32,
+    f: f32,
+}
+
+fn course_at(c: Course, elapsed: f32, rod: bool) -> Point {
     if c.sigma_in == c.sigma_fin {
-        return c.sigma_fin;
+        return Point(c.sigma_fin, 0.0);
     }
     let ln_ratio = log(c.sigma_in / c.sigma_fin);
     let log_ratio = abs(ln_ratio) * LOG10_E;
     if elapsed >= course_length(log_ratio) {
-        return c.sigma_fin;
+        return Point(c.sigma_fin, 0.0);
     }
     let f = fraction(rod, is_light(c), elapsed, c.energy, log_ratio);
     if frame.course == 0u {
-        return c.sigma_fin + f * (c.sigma_in - c.sigma_fin);
+        return Point(c.sigma_fin + f * (c.sigma_in - c.sigma_fin), f);
     }
     if f >= 1.0 {
-        return c.sigma_in;
+        return Point(c.sigma_in, f);
     }
     if f <= 0.0 {
-        return c.sigma_fin;
+        return Point(c.sigma_fin, f);
     }
-    return c.sigma_fin * exp(f * ln_ratio);
+    return Point(c.sigma_fin * exp(f * ln_ratio), f);
+}
+
+fn sigma_at(c: Course, elapsed: f32, rod: bool) -> f32 {
+    return course_at(c, elapsed, rod).sigma;
 }
 
 // Seconds from `start` to the frame time, and to the time of the change.
@@ -253,35 +278,49 @@ struct Updated {
 }
 
 // Course::update: take the frame's target sigma; returns the course and sigma_t. The course goes on from sigma_t
-// at the change towards the target, its start solved for (origin): on the old clock while the target lies the way
-// the course was heading, set back only as far as a reachable start needs (latest_clock); a target on the other
-// side of sigma_t, or a course that has ended, starts a new clock with the energy E = I t_pre of Eq. (16).
+// at the change towards the target: on the old clock while the target lies the way the course was heading, its
+// start solved for (origin; the clock set back only as far as a reachable start needs, latest_clock); a target on
+// the other side of sigma_t, or a course that has ended, starts a new clock there with E = I t_pre of Eq. (16).
 fn update(course: Course, goal: f32, rod: bool, alpha: f32, beta: f32) -> Updated {
     var c = course;
-    let now = sigma_at(c, since_start(c.start), rod);
-    if now == c.sigma_fin {
-        c.sigma_in = now;
+    let here = course_at(c, since_start(c.start), rod);
+    if here.sigma == c.sigma_fin {
+        c.sigma_in = here.sigma;
     }
     if goal == c.sigma_fin {
-        return Updated(c, now);
+        return Updated(c, here.sigma);
     }
-    var at_change = now;
-    if change_before_frame() {
-        at_change = sigma_at(c, change_since(c.start), rod);
+    let before = change_before_frame();
+    var at = here;
+    if before {
+        at = course_at(c, change_since(c.start), rod);
     }
     let age = max(change_since(c.start), 0.0);
-    let heading_on = at_change != c.sigma_fin && (c.sigma_fin < at_change) == (goal < at_change);
-    var clock = 0.0;
-    var energy = c.energy;
+    let heading_on = at.sigma != c.sigma_fin && (c.sigma_fin < at.sigma) == (goal < at.sigma);
+    var next: Course;
     if heading_on {
-        clock = age;
+        next = heading_on_course(c, goal, age, at, rod);
     } else {
-        energy = min(adaptation_luminance(at_change, alpha, beta) * age, MAX_ENERGY);
+        let energy = min(adaptation_luminance(at.sigma, alpha, beta) * age, MAX_ENERGY);
+        next = Course(at.sigma, goal, frame.change + frame.change_rest, energy);
     }
-    // The start as an f32 time, and the clock as the course will read it from there.
-    let start = (frame.change - latest_clock(rod, clock, energy, at_change, goal)) + frame.change_rest;
-    let next = Course(origin(rod, change_since(start), energy, at_change, goal), goal, start, energy);
-    return Updated(next, sigma_at(next, since_start(next.start), rod));
+    if before {
+        return Updated(next, sigma_at(next, since_start(next.start), rod));
+    }
+    return Updated(next, at.sigma);
+}
+
+// Course::heading_on: the course towards `goal` that goes on from `at` on the clock of `c`, `age` at the change.
+fn heading_on_course(c: Course, goal: f32, age: f32, at: Point, rod: bool) -> Course {
+    let clock = latest_clock(rod, age, c.energy, at.f, at.sigma, goal);
+    var start = c.start;
+    var f = at.f;
+    if clock != age {
+        // The start as an f32 time, and the clock as the course will read it from there.
+        start = (frame.change - clock) + frame.change_rest;
+        f = fraction(rod, is_light(c), change_since(start), c.energy, 0.0);
+    }
+    return Course(origin(rod, change_since(start), c.energy, f, at.sigma, goal), goal, start, c.energy);
 }
 
 fn load_course(i: u32, rod: bool) -> Course {
