@@ -3,58 +3,12 @@
 //! each plane filtered (Eq. 8-10) as the model's [`BilateralGrid::plan`] lays it out.
 
 use crate::device::{Gpu, GpuError, Pass};
+use crate::uniforms::GridParams;
+pub(crate) use crate::uniforms::Params;
 use eyeadapt_model::display::Highlights;
 use eyeadapt_model::filter::{BilateralGrid, BilateralKernel, GridPlan};
 use eyeadapt_model::{Frame, StaticOperator};
 use wgpu::BufferUsages as U;
-
-/// The frame's uniform parameters (`Params` in common.wgsl, field for field).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct Params {
-    pub width: u32,
-    pub height: u32,
-    pub pixels: u32,
-    pub course: u32,
-    pub cone_alpha: f32,
-    pub cone_beta: f32,
-    pub rod_alpha: f32,
-    pub rod_beta: f32,
-    pub sigma_disp: f32,
-    pub per_peak: f32,
-    pub knee: f32,
-    pub clip: u32,
-    pub t: f32,
-    pub t_rest: f32,
-    pub change: f32,
-    pub change_rest: f32,
-    pub init: u32,
-    pub init_cone: f32,
-    pub init_rod: f32,
-    pub since: f32,
-}
-
-/// One plane's grid parameters (`Grid` in common.wgsl, field for field).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct GridParams {
-    gw: u32,
-    gh: u32,
-    gz: u32,
-    cells: u32,
-    cell_px: f32,
-    cell_z: f32,
-    z_min: f32,
-    num_scale: f32,
-    space_radius: u32,
-    range_below: u32,
-    range_above: u32,
-    range_offset: u32,
-    exact_radius: u32,
-    sigma_g_relative: f32,
-    pad0: u32,
-    pad1: u32,
-}
 
 /// Largest `sigma_g / I_s` the GPU grid takes: its fixed-point splat keeps `sum(w I)` relative to a cell's own
 /// luminance, within `e^(sigma_g / 2)` of it, and wider range cells would leave it too few bits.

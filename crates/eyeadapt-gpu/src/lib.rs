@@ -28,6 +28,7 @@ mod device;
 mod engine;
 mod operator;
 pub mod prelude;
+mod uniforms;
 
 pub use adapter::GpuAdapter;
 pub use device::{adapters, DeviceInfo, DeviceKind, Gpu, GpuError, Profile};

@@ -90,10 +90,11 @@ pub fn constants() -> String {
     s
 }
 
-/// The whole shader module: the constants, then the sources.
+/// The whole shader module: the constants, the uniform blocks, then the sources.
 pub fn module_source() -> String {
     [
         constants().as_str(),
+        crate::uniforms::declarations().as_str(),
         include_str!("shaders/common.wgsl"),
         include_str!("shaders/operator.wgsl"),
         include_str!("shaders/temporal.wgsl"),

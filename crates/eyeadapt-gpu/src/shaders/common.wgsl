@@ -1,56 +1,7 @@
 // Bindings and helpers shared by every pass. The constants (`const` lines before this file) are generated from the
 // model crate (src/prelude.rs); the per-frame parameters come in the uniforms below.
 
-struct Params {
-    width: u32,
-    height: u32,
-    pixels: u32,
-    // Time course (adapter passes): which course, 0 paper, 1 fitted.
-    course: u32,
-    cone_alpha: f32,
-    cone_beta: f32,
-    rod_alpha: f32,
-    rod_beta: f32,
-    // sigma_disp: Eq. (4) at the display's L_da (text after Eq. 13).
-    sigma_disp: f32,
-    per_peak: f32,
-    knee: f32,
-    // 1: clip at the peak, 0: the shoulder.
-    clip: u32,
-    // Frame time t (s) as a float and the rest of its f64 value, and the time of the change: see temporal.wgsl.
-    t: f32,
-    t_rest: f32,
-    change: f32,
-    change_rest: f32,
-    // How the adapter's state is laid out before this frame (temporal.wgsl's `adapt`): 0 kept, 1 settled at the
-    // frame's targets, 2 at (init_cone, init_rod); since when (s).
-    init: u32,
-    init_cone: f32,
-    init_rod: f32,
-    since: f32,
-}
-
-struct Grid {
-    gw: u32,
-    gh: u32,
-    gz: u32,
-    cells: u32,
-    cell_px: f32,
-    cell_z: f32,
-    z_min: f32,
-    // Fixed-point scale of the splat's sum(w I / L_k); that of sum(w) is DEN_SCALE.
-    num_scale: f32,
-    space_radius: u32,
-    range_below: u32,
-    range_above: u32,
-    // Index of the first range tap in `taps`.
-    range_offset: u32,
-    // The exact filter: window radius (px) and sigma_g / I_s.
-    exact_radius: u32,
-    sigma_g_relative: f32,
-    pad0: u32,
-    pad1: u32,
-}
+// The uniform blocks `Params` and `Grid` are declared ahead of this file from the host's structs (src/uniforms.rs).
 
 @group(0) @binding(0) var<uniform> frame: Params;
 @group(0) @binding(1) var<uniform> grid: Grid;
