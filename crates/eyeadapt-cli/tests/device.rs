@@ -46,17 +46,29 @@ fn map_on_the_gpu_is_within_one_8bit_step_of_the_cpu() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    for name in ["stills/exr/Garden.exr", "stills/rgbe/imagers_image1_128x85.hdr"] {
+    // The last at night with the rods' share drawn blue.
+    let night: &[&str] = &["--scene-luminance", "0.05", "--blue-shift"];
+    for (name, extra) in [
+        ("stills/exr/Garden.exr", &[][..]),
+        ("stills/rgbe/imagers_image1_128x85.hdr", &[]),
+        ("stills/exr/Garden.exr", night),
+    ] {
         let input = common::data(name);
         let (gpu, cpu) = (dir.path().join("gpu.png"), dir.path().join("cpu.png"));
-        let said =
-            ok(&["map", input.to_str().unwrap(), "-o", gpu.to_str().unwrap(), "--device", "gpu", "-v", "--overwrite"]);
+        let (i, g, c) = (input.to_str().unwrap(), gpu.to_str().unwrap(), cpu.to_str().unwrap());
+        let said = ok(&[&["map", i, "-o", g, "--device", "gpu", "-v", "--overwrite"][..], extra].concat());
         assert!(said.contains("device: GPU "), "-v names the adapter: {said}");
-        ok(&["map", input.to_str().unwrap(), "-o", cpu.to_str().unwrap(), "--device", "cpu", "--overwrite"]);
+        ok(&[&["map", i, "-o", c, "--device", "cpu", "--overwrite"][..], extra].concat());
         let (p99, max) = steps(&png_rgb(&gpu), &png_rgb(&cpu));
-        println!("{name}: p99 {p99} max {max}");
-        assert!(p99 <= 1 && max <= 2, "{name}: p99 {p99} max {max} steps");
+        println!("{name} {extra:?}: p99 {p99} max {max}");
+        assert!(p99 <= 1 && max <= 2, "{name} {extra:?}: p99 {p99} max {max} steps");
     }
+    // The blue shift is drawn on the GPU, not dropped: the night picture without it differs.
+    let (shifted, grey) = (dir.path().join("gpu.png"), dir.path().join("grey.png"));
+    let input = common::data("stills/exr/Garden.exr");
+    ok(&["map", input.to_str().unwrap(), "-o", grey.to_str().unwrap(), "--device", "gpu", "--scene-luminance", "0.05"]);
+    let (_, max) = steps(&png_rgb(&shifted), &png_rgb(&grey));
+    assert!(max > 10, "--blue-shift changes the night picture on the GPU (max {max} steps)");
 }
 
 #[test]
@@ -92,7 +104,6 @@ fn the_gpu_refuses_what_it_does_not_do_before_anything_is_written() {
         (&["--acuity"][..], "--acuity"),
         (&["--glare"][..], "--glare"),
         (&["--human"][..], "--acuity"),
-        (&["--blue-shift"][..], "--blue-shift"),
         (&["--sigma-g", "20"][..], "--sigma-g"),
         (&["--save-adaptation", maps.to_str().unwrap()][..], "--save-adaptation"),
     ] {

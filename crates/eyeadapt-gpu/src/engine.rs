@@ -22,9 +22,6 @@ pub fn unsupported(op: &StaticOperator) -> Option<String> {
     if op.glare.is_some() {
         return Some("the GPU path does not do --glare (use --device cpu)".into());
     }
-    if op.blue_shift {
-        return Some("the GPU path does not do --blue-shift (use --device cpu)".into());
-    }
     if op.sigma_g_relative > MAX_SIGMA_G_RELATIVE {
         return Some(format!("the GPU path takes --sigma-g up to {MAX_SIGMA_G_RELATIVE} (use --device cpu)"));
     }
@@ -108,6 +105,9 @@ impl Engine {
             per_peak: 1.0 / d.peak,
             knee: d.knee,
             clip: u32::from(d.highlights == Highlights::Clip),
+            rod_r: op.rod_colour()[0],
+            rod_g: op.rod_colour()[1],
+            rod_b: op.rod_colour()[2],
             ..Params::default()
         }
     }

@@ -46,6 +46,13 @@ uniform_block! {
         knee: f32,
         /// 1: clip at the peak, 0: the shoulder.
         clip: u32,
+        /// The colour the rods' share is drawn in (Eq. 12, 13: grey; `--blue-shift`: CIE (0.25, 0.25)), linear
+        /// Rec. 709 of unit luminance ([`eyeadapt_model::StaticOperator::rod_colour`]).
+        rod_r: f32,
+        rod_g: f32,
+        rod_b: f32,
+        /// Padding to the 16-byte multiple of a uniform block.
+        pad0: u32,
         /// The frame's time `t` (s) as an f32 and the rest of its f64 value (temporal.wgsl).
         t: f32,
         t_rest: f32,
