@@ -14,6 +14,7 @@
 //! through the crate's reader.
 
 mod b44;
+mod block;
 mod layers;
 mod piz;
 mod scanline;

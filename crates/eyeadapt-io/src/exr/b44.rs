@@ -11,7 +11,7 @@
 //! `internal_b44_table_init.c`). The test module checks this decoder against the `exr` crate's on full-resolution
 //! files, bit for bit.
 
-use super::scanline::ChannelLayout;
+use super::block::ChannelLayout;
 use crate::error::{invalid, ErrorKind};
 use half::f16;
 
