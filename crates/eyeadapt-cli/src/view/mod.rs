@@ -17,7 +17,7 @@ pub mod options;
 pub mod render;
 pub mod server;
 
-use crate::args::{InputArgs, ViewArgs};
+use crate::args::ViewArgs;
 use crate::usage::Usage;
 use anyhow::{Context, Result};
 use std::sync::Arc;
@@ -32,9 +32,10 @@ fn token() -> Result<String> {
     Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
 }
 
-/// Check and describe the files of the command line: each is read and calibrated as `map` would, so that a
-/// missing or broken file is an error before the server starts.
-fn files(args: &ViewArgs) -> Result<Vec<api::FileInfo>> {
+/// Check and describe the files of the command line: each is read and calibrated as a render with no options set
+/// would, so that a missing or broken file is an error before the server starts. The first, the first shown, is
+/// kept by `renderer` as read.
+fn files(args: &ViewArgs, renderer: &render::Renderer) -> Result<Vec<api::FileInfo>> {
     let mut out = Vec::with_capacity(args.files.len());
     for (index, path) in args.files.iter().enumerate() {
         if path.is_dir() {
@@ -45,7 +46,10 @@ fn files(args: &ViewArgs) -> Result<Vec<api::FileInfo>> {
             ))
             .into());
         }
-        let s = crate::scene::load(path, &InputArgs::single(path, None, None))?;
+        let options = options::Options::defaults(path);
+        let (image, calibration) = crate::scene::read(path, &options.input)?;
+        let kept = (index == 0).then(|| image.clone());
+        let s = crate::scene::calibrated(image, calibration);
         let log_average = eyeadapt_model::calibration::log_average(&s.frame).unwrap_or(0.0);
         out.push(api::FileInfo {
             index,
@@ -55,23 +59,21 @@ fn files(args: &ViewArgs) -> Result<Vec<api::FileInfo>> {
             log_average_cd_m2: log_average,
             calibration: s.calibration.source.to_string(),
         });
+        if let Some(image) = kept {
+            renderer.keep_image(index, &options, image);
+        }
     }
     Ok(out)
 }
 
 /// Run `view` until Ctrl-C: the URL is the first line on stdout.
 pub fn run(args: &ViewArgs) -> Result<String> {
-    let files = files(args)?;
+    let renderer = render::Renderer::new(args.files.clone());
+    let files = files(args, &renderer)?;
     let server =
         server::Server::bind(args.port).with_context(|| format!("cannot listen on 127.0.0.1:{}", args.port))?;
     let port = server.port()?;
-    let app = Arc::new(api::App {
-        token: token()?,
-        port,
-        files,
-        paths: args.files.clone(),
-        renderer: render::Renderer::new(args.files.clone()),
-    });
+    let app = Arc::new(api::App { token: token()?, port, files, paths: args.files.clone(), renderer });
     let url = format!("http://127.0.0.1:{port}/?token={}", app.token);
     crate::stdout::print(&format!("{url}\n"));
     eprintln!("eyeadapt view: {} file(s) at {url} (Ctrl-C to stop)", app.files.len());

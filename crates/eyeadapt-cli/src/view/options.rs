@@ -28,6 +28,13 @@ pub struct Options {
     pub time_course: TimeCourseArg,
 }
 
+impl Options {
+    /// The options of a render of `path` with nothing set: what a page asks for first.
+    pub fn defaults(path: &std::path::Path) -> Self {
+        Self::try_parse_from([path.as_os_str()]).expect("a lone path parses")
+    }
+}
+
 /// `before`: as `simulate --before`, but only a luminance.
 fn luminance(text: &str) -> Result<f32, String> {
     match crate::args::before(text)? {

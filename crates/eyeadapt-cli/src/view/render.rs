@@ -201,6 +201,13 @@ impl Renderer {
         lock(&self.latest).get(ticket.client).is_some_and(|&newest| newest > ticket.seq)
     }
 
+    /// Keep `image` as file `index` read with `options`' reading options: a file read before the server started
+    /// is not read again for the first render.
+    pub fn keep_image(&self, index: usize, options: &Options, image: HdrImage) {
+        let key = (index, format!("{:?}", options.input.read_options()));
+        lock(&self.images).put(key, Arc::new(image));
+    }
+
     /// File `index` as read with `options`' reading options (kept).
     fn image(&self, index: usize, options: &Options) -> anyhow::Result<Arc<HdrImage>> {
         let key = (index, format!("{:?}", options.input.read_options()));
@@ -329,6 +336,23 @@ mod tests {
         k.put(3, Arc::new("c"));
         assert!(k.get(&2).is_none(), "2 was used least recently");
         assert_eq!((k.get(&1).as_deref(), k.get(&3).as_deref()), (Some(&"a"), Some(&"c")));
+    }
+
+    #[test]
+    fn a_kept_image_is_not_read_again() {
+        // The file does not exist: only the kept image can serve the request.
+        let path = std::path::PathBuf::from("/nonexistent/eyeadapt-view-test.exr");
+        let r = Renderer::new(vec![path.clone()]);
+        let options = Options::defaults(&path);
+        assert!(r.image(0, &options).is_err(), "not kept yet: read, and missing");
+        // A 2x2 grey PFM, read as the server reads its files.
+        let dir = tempfile::tempdir().unwrap();
+        let pfm = dir.path().join("grey.pfm");
+        let mut bytes = b"PF\n2 2\n-1.0\n".to_vec();
+        bytes.extend(std::iter::repeat_n(1.0f32.to_le_bytes(), 12).flatten());
+        std::fs::write(&pfm, bytes).unwrap();
+        r.keep_image(0, &options, eyeadapt_io::read(&pfm, &options.input.read_options()).unwrap());
+        assert_eq!(r.image(0, &options).unwrap().frame.width(), 2);
     }
 
     #[test]
