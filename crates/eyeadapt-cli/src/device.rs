@@ -11,6 +11,8 @@ use crate::args::{DeviceArg, FilterArg};
 use crate::usage::Usage;
 use eyeadapt_gpu::{Gpu, GpuAdapter};
 use eyeadapt_model::adapter::PreAdaptation;
+use eyeadapt_model::filter::AdaptationFilter;
+use eyeadapt_model::local::AdaptationMaps;
 use eyeadapt_model::temporal::TimeCourse;
 use eyeadapt_model::{Adapter, Frame, StaticOperator};
 
@@ -113,6 +115,50 @@ impl Devices {
                 self.say(format!("CPU ({why})"));
                 Ok(None)
             }
+        }
+    }
+}
+
+/// The static operator on the device chosen, frame by frame: the device decision and, once a frame has taken the
+/// GPU, its operator (kept for the frames after it).
+pub struct Mapper {
+    devices: Devices,
+    gpu: Option<eyeadapt_gpu::GpuOperator>,
+}
+
+impl Mapper {
+    /// A mapper by the decision `devices`.
+    pub fn new(devices: Devices) -> Self {
+        Self { devices, gpu: None }
+    }
+
+    /// The display frame of `frame` and, on the CPU, its adaptation maps; the name of the filter that ran.
+    pub fn map(
+        &mut self,
+        op: &StaticOperator,
+        filter: &dyn AdaptationFilter,
+        frame: Frame,
+    ) -> anyhow::Result<(Frame, Option<AdaptationMaps>, &'static str)> {
+        let Some(gpu) = self.devices.gpu_for(frame.width() * frame.height())? else {
+            let m = op.map_owned(frame, filter)?;
+            return Ok((m.display, Some(m.adaptation), filter.name()));
+        };
+        let on_gpu = match &mut self.gpu {
+            Some(g) => g,
+            none => none.insert(eyeadapt_gpu::GpuOperator::new(gpu, *op)?),
+        };
+        match on_gpu.map(&frame) {
+            Ok(display) => {
+                let filter = if on_gpu.filtered().iter().all(Option::is_some) { "grid (GPU)" } else { "exact (GPU)" };
+                Ok((display, None, filter))
+            }
+            // A grid past the device's buffers, a failing driver: with --device auto, the CPU maps the frame.
+            Err(e) if self.devices.falls_back() => {
+                self.devices.say(format!("CPU (auto: {e})"));
+                let m = op.map_owned(frame, filter)?;
+                Ok((m.display, Some(m.adaptation), filter.name()))
+            }
+            Err(e) => Err(e.into()),
         }
     }
 }

@@ -9,7 +9,7 @@
 //! ```
 
 pub mod args;
-mod device;
+pub mod device;
 mod frames;
 mod info;
 mod interrupt;

@@ -1,14 +1,13 @@
 //! `eyeadapt map`: files in, display images out. Glue only: every pixel loop lives in the libraries.
 
 use crate::args::MapArgs;
-use crate::device::Devices;
+use crate::device::{Devices, Mapper};
 use crate::scene;
 use crate::usage::{failures, is_usage, refuse_existing, Usage};
 use anyhow::{bail, Context, Result};
 use eyeadapt_io::hdr::ContentLight;
 use eyeadapt_io::{HdrFormat, OutputFormat, SdrFormat, Transfer};
 use eyeadapt_model::display::{Display, HdrDisplay};
-use eyeadapt_model::filter::AdaptationFilter;
 use eyeadapt_model::mesopic::mesopic_factor;
 use eyeadapt_model::{Frame, Plane, StaticOperator};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -217,49 +216,11 @@ fn plan(args: &MapArgs) -> std::result::Result<Vec<Job>, Usage> {
     Ok(jobs)
 }
 
-/// Where `map` runs each file: the device decision and, once a file has taken the GPU, its operator.
-struct Executor {
-    devices: Devices,
-    gpu: Option<eyeadapt_gpu::GpuOperator>,
-}
-
-impl Executor {
-    /// The display frame of `frame` and, on the CPU, its adaptation maps; the name of the filter that ran.
-    fn map(
-        &mut self,
-        op: &StaticOperator,
-        filter: &dyn AdaptationFilter,
-        frame: Frame,
-    ) -> Result<(Frame, Option<eyeadapt_model::local::AdaptationMaps>, &'static str)> {
-        let Some(gpu) = self.devices.gpu_for(frame.width() * frame.height())? else {
-            let m = op.map_owned(frame, filter)?;
-            return Ok((m.display, Some(m.adaptation), filter.name()));
-        };
-        let on_gpu = match &mut self.gpu {
-            Some(g) => g,
-            none => none.insert(eyeadapt_gpu::GpuOperator::new(gpu, *op)?),
-        };
-        match on_gpu.map(&frame) {
-            Ok(display) => {
-                let filter = if on_gpu.filtered().iter().all(Option::is_some) { "grid (GPU)" } else { "exact (GPU)" };
-                Ok((display, None, filter))
-            }
-            // A grid past the device's buffers, a failing driver: with --device auto, the CPU maps the frame.
-            Err(e) if self.devices.falls_back() => {
-                self.devices.say(format!("CPU (auto: {e})"));
-                let m = op.map_owned(frame, filter)?;
-                Ok((m.display, Some(m.adaptation), filter.name()))
-            }
-            Err(e) => Err(e.into()),
-        }
-    }
-}
-
 fn map_one(
     job: &Job,
     args: &MapArgs,
     op: &StaticOperator,
-    executor: &mut Executor,
+    executor: &mut Mapper,
     verbose: u8,
     bar: &ProgressBar,
 ) -> Result<()> {
@@ -371,7 +332,7 @@ pub fn run(args: &MapArgs, verbose: u8, overwrite: bool) -> Result<usize> {
     let save = "--save-adaptation writes the adaptation maps, which the GPU path does not read back (use --device cpu)";
     let devices =
         Devices::new(args.model.device, &op, args.model.filter, args.save_adaptation.as_ref().map(|_| save), verbose)?;
-    let mut executor = Executor { devices, gpu: None };
+    let mut executor = Mapper::new(devices);
     let bar = if jobs.len() > 1 && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(jobs.len() as u64);
         b.set_style(

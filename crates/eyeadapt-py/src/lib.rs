@@ -12,6 +12,7 @@ mod errors;
 use arrays::{frame_from, frame_to_numpy, owned, plane_to_numpy, scene_from};
 use clap::{Parser, ValueEnum};
 use eyeadapt_cli::args::{CropArg, DeviceArg, InputArgs, ModelArgs, TimeCourseArg};
+use eyeadapt_cli::device::{Devices, Mapper};
 use eyeadapt_model::adapter::PreAdaptation;
 use eyeadapt_model::display::DEFAULT_ADAPTATION;
 use eyeadapt_model::temporal::TimeCourse;
@@ -102,14 +103,18 @@ fn model_args(options: Option<&Bound<'_, PyDict>>) -> PyResult<ModelArgs> {
         });
     }
     let args = ModelLine::try_parse_from(argv).map_err(usage)?.model;
-    // The arrays' functions run the model crate in this process, on the CPU; the file commands run the CLI's, which
-    // takes a GPU.
-    if matches!(args.device, DeviceArg::Gpu) {
-        return Err(PyValueError::new_err(
-            "device='gpu': tonemap, Adapter and simulate run on the CPU (map_file, sequence, command take a GPU)",
-        ));
-    }
     args.operator().validate().map_err(errors::model)?;
+    Ok(args)
+}
+
+/// [`model_args`] for `what`, which runs on the CPU: `device='gpu'` is refused, not silently ignored.
+fn cpu_model_args(options: Option<&Bound<'_, PyDict>>, what: &str) -> PyResult<ModelArgs> {
+    let args = model_args(options)?;
+    if matches!(args.device, DeviceArg::Gpu) {
+        return Err(PyValueError::new_err(format!(
+            "device='gpu': {what} runs on the CPU (tonemap, map_file, sequence and command take a GPU)"
+        )));
+    }
     Ok(args)
 }
 
@@ -254,9 +259,16 @@ fn tonemap<'py>(
     let scene = scene_from(&rgb)?;
     drop(rgb);
     let (op, filter) = (model.operator(), model.filter());
-    let mapped = compute(py, threads, || op.map_owned(scene, filter))?.map_err(errors::model)?;
-    let eyeadapt_model::Mapped { display, adaptation } = mapped;
-    let adaptation = if return_adaptation { Some(adaptation_dict(py, &adaptation)?) } else { None };
+    // On the device `map --device` would take; the maps come from the CPU path only.
+    let maps = "return_adaptation=True returns the adaptation maps, which the GPU path does not read back";
+    let devices = Devices::new(model.device, &op, model.filter, return_adaptation.then_some(maps), 0)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let mut mapper = Mapper::new(devices);
+    let (display, adaptation, _) = compute(py, threads, || mapper.map(&op, filter, scene))?.map_err(errors::to_py)?;
+    let adaptation = match (return_adaptation, adaptation) {
+        (true, Some(maps)) => Some(adaptation_dict(py, &maps)?),
+        _ => None,
+    };
     let display = frame_to_numpy(py, display);
     match adaptation {
         Some(a) => Ok((display, a).into_pyobject(py)?.into_any()),
@@ -389,7 +401,7 @@ impl PyAdapter {
         model: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let course = choice::<TimeCourseArg>("time_course", time_course)?.course();
-        let model = model_args(model)?;
+        let model = cpu_model_args(model, "the time course (Adapter, simulate)")?;
         let inner = eyeadapt_model::Adapter::new(model.operator(), model.filter(), course).map_err(errors::model)?;
         let mut adapter = PyAdapter { inner, width, height, threads };
         if let Some(before) = start_adapted_to {

@@ -170,7 +170,7 @@ def test_bad_options_raise_valueerror():
         eyeadapt.to_sdr(rgb, depth=10)
     with pytest.raises(ValueError, match="threads"):
         eyeadapt.tonemap(rgb, threads=0)
-    # The array functions run on the CPU: a GPU asked of them is refused, not silently ignored.
+    # The time course runs on the CPU: a GPU asked of it is refused, not silently ignored.
     for call in (
         lambda: eyeadapt.Adapter(8, 8, device="gpu"),
         lambda: eyeadapt.simulate(rgb, 100.0, at=[1.0], device="gpu"),
@@ -178,6 +178,12 @@ def test_bad_options_raise_valueerror():
         with pytest.raises(ValueError, match="device='gpu'"):
             call()
     eyeadapt.Adapter(8, 8, device="cpu")
+    # tonemap on the GPU refuses what the GPU path does not do, before it looks for a device.
+    for options in ({"acuity": True}, {"filter": "exact"}, {"return_adaptation": True}):
+        with pytest.raises(ValueError, match="--device gpu"):
+            eyeadapt.tonemap(rgb, device="gpu", **options)
+    with pytest.raises(ValueError, match="auto, cpu, gpu"):
+        eyeadapt.tonemap(rgb, device="tpu")
     with pytest.raises(ValueError, match="no layer named 'Beauty'"):
         eyeadapt.read(DESK, layer="Beauty")
     with pytest.raises(ValueError, match="unexpected argument '--bogus'"):
@@ -255,3 +261,19 @@ def test_return_adaptation_gives_the_maps_map_saves(data, run_cli, tmp_path):
     np.testing.assert_array_equal(saved.rgb[..., 0], maps["cone"])
     assert maps["rod"].shape == maps["cone"].shape == image.rgb.shape[:2]
     assert 0.0 <= float(maps["mesopic"].min()) and float(maps["mesopic"].max()) <= 1.0
+
+
+def test_tonemap_on_the_gpu_is_within_a_step_of_the_cpu():
+    image = eyeadapt.read(DESK)
+    scene = image.rgb * image.scale
+    try:
+        on_gpu = eyeadapt.tonemap(scene, device="gpu")
+    except ValueError as e:
+        if "no GPU adapter" in str(e):
+            pytest.skip("no GPU adapter (not even Mesa's lavapipe)")
+        raise
+    on_cpu = eyeadapt.tonemap(scene, device="cpu")
+    steps = np.abs(eyeadapt.to_sdr(on_gpu).astype(int) - eyeadapt.to_sdr(on_cpu).astype(int))
+    assert np.percentile(steps, 99) <= 1 and steps.max() <= 2
+    # Another device, another result: not the CPU's array handed back.
+    assert not np.array_equal(on_gpu, on_cpu)

@@ -112,6 +112,7 @@ def tonemap(
     human: bool = _DEFAULT["human"],
     threads: Optional[int] = None,
     return_adaptation: bool = False,
+    device: str = "auto",
 ) -> Any:
     """Tone map a scene in cd/m² (H×W×3) as a locally adapted eye sees it: display luminance, H×W×3 float32 cd/m².
 
@@ -135,6 +136,11 @@ def tonemap(
 
     With ``return_adaptation``, returns ``(display, maps)``: ``maps`` holds ``cone`` and ``rod`` (I_A, cd/m², H×W)
     and ``mesopic`` (the mesopic factor, Eq. 11).
+
+    ``device`` is ``map --device``'s: ``"auto"`` (a hardware GPU for a megapixel or more with options it does, else
+    the CPU), ``"cpu"``, or ``"gpu"``, which refuses what the GPU path does not do (``filter="exact"``, ``acuity``,
+    ``glare``, ``return_adaptation``) with a ``ValueError``. Each call opens the device (a few hundred milliseconds);
+    the result agrees with the CPU's within a step of 8-bit sRGB at the 99th percentile (docs/gpu.md).
     """
     return _eyeadapt.tonemap(
         _rgb(rgb),
@@ -154,6 +160,7 @@ def tonemap(
         human=human,
         threads=threads,
         return_adaptation=return_adaptation,
+        device=device,
     )
 
 
