@@ -344,25 +344,48 @@ impl TimeCourse {
         let direction = if sigma_fin < sigma_now { Direction::Dark } else { Direction::Light };
         let (now, fin) = (f64::from(sigma_now), f64::from(sigma_fin));
         let least = match (self, direction, system) {
-            (Self::Paper, Direction::Light, _) => 1.0 - now / fin,
             (Self::Paper, Direction::Dark, _) | (Self::Fitted, Direction::Dark, System::Rod) => return t,
+            (Self::Paper, Direction::Light, _) => 1.0 - now / fin,
             (Self::Fitted, _, _) => (now / fin).ln().abs() / MAX_LN_RATIO,
         };
         if f_t >= least {
             return t;
         }
-        let f = |t: f64| self.fraction(system, direction, t, energy, 0.0);
-        // `f` falls from 1 at 0: bisect for the last time it is at `least`.
-        let (mut early, mut late) = (0.0, t);
-        for _ in 0..48 {
-            let mid = 0.5 * (early + late);
-            if f(mid) >= least {
-                early = mid;
-            } else {
-                late = mid;
+        self.time_at_fraction(system, direction, energy, least).min(t)
+    }
+
+    /// The time at which this course's curve has `least` (0 to 1) still to go: Eq. (14) and (15) and the fitted
+    /// cones' exponential solved for `t`; the fitted light curves, sums of two exponentials, by bisection (the
+    /// fitted rods' dark curve depends on the distance: not here).
+    fn time_at_fraction(self, system: System, direction: Direction, energy: f64, least: f64) -> f64 {
+        match (self, direction) {
+            (Self::Paper, Direction::Dark) => {
+                // (e^(K/t) - e^(K/tau)) / (e^K - e^(K/tau)) = least, on t - tau_cone for the rods.
+                let k = k_from_energy(energy);
+                let (tau, offset) = if system == System::Cone { (TAU_CONE, 0.0) } else { (TAU_ROD, TAU_CONE) };
+                let end = (k / tau).exp();
+                offset + k / (least * (k.exp() - end) + end).ln()
+            }
+            (Self::Paper, Direction::Light) => {
+                let rho = if system == System::Cone { RHO_CONE } else { RHO_ROD };
+                rho.powf(1.0 - least)
+            }
+            (Self::Fitted, Direction::Dark) => -lerp(Fitted::CONE_TAU, strength(energy)) * least.ln(),
+            (Self::Fitted, Direction::Light) => {
+                // f falls from 1 at 0 to below 1e-6 by MIN_LENGTH: bisect for the last time it is at `least`.
+                let f = |t: f64| fitted_fraction(system, direction, t, energy, 0.0);
+                let (mut early, mut late) = (0.0, Fitted::MIN_LENGTH);
+                for _ in 0..40 {
+                    let mid = 0.5 * (early + late);
+                    if f(mid) >= least {
+                        early = mid;
+                    } else {
+                        late = mid;
+                    }
+                }
+                early
             }
         }
-        early
     }
 
     /// The `sigma_in` of a course towards `sigma_fin` that stands at `sigma_now` `t` seconds after it began:
@@ -378,6 +401,11 @@ impl TimeCourse {
             return sigma_fin;
         }
         let direction = if sigma_fin < sigma_now { Direction::Dark } else { Direction::Light };
+        let rods_in_the_dark = self == Self::Fitted && (direction, system) == (Direction::Dark, System::Rod);
+        let not_begun = if rods_in_the_dark { rod_fall(t.max(0.0), strength(energy)) <= 0.0 } else { f_t >= 1.0 };
+        if not_begun {
+            return sigma_now; // the course starts where the eye is, exactly
+        }
         let (now, fin) = (f64::from(sigma_now), f64::from(sigma_fin));
         let ln_in = match self {
             Self::Paper => {
@@ -574,6 +602,27 @@ mod tests {
                 assert!(l >= left, "fall {fall} left {left}: L {l}");
                 // Within f32's resolution of the easing, `ln(1 + e^x)` for small `e^x`.
                 assert!((back - left).abs() < 1e-4 * left + 1e-8, "fall {fall} left {left}: L {l} gives {back}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_time_at_a_fraction_inverts_the_curve() {
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            for system in [System::Cone, System::Rod] {
+                for direction in [Direction::Dark, Direction::Light] {
+                    if (course, system, direction) == (TimeCourse::Fitted, System::Rod, Direction::Dark) {
+                        continue; // depends on the distance, never asked
+                    }
+                    for energy in [0.0, 5000.0, MAX_ENERGY] {
+                        for least in [0.5, 0.1, 1e-3] {
+                            let t = course.time_at_fraction(system, direction, energy, least);
+                            let f = course.fraction(system, direction, t, energy, 0.0);
+                            let what = format!("{course:?} {system:?} {direction:?} E {energy}: f({t}) = {f}");
+                            assert!((f / least - 1.0).abs() < 1e-4, "{what}, not {least}");
+                        }
+                    }
+                }
             }
         }
     }

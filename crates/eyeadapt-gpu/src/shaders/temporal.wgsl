@@ -176,11 +176,24 @@ fn latest_clock(rod: bool, t: f32, energy: f32, f_t: f32, now: f32, fin: f32) ->
     if f_t >= least {
         return t;
     }
+    return min(time_at_fraction(rod, light, energy, least), t);
+}
+
+// TimeCourse::time_at_fraction for the curves latest_clock asks of: Eq. (15) and the fitted cones' exponential
+// solved for t, the fitted light curves by bisection.
+fn time_at_fraction(rod: bool, light: bool, energy: f32, least: f32) -> f32 {
+    if frame.course == 0u {
+        return pow(select(RHO_CONE, RHO_ROD, rod), 1.0 - least);
+    }
+    if !light {
+        let s = clamp(energy, 0.0, MAX_ENERGY) / MAX_ENERGY;
+        return -lerp_strength(CONE_TAU_0, CONE_TAU_1, s) * log(least);
+    }
     var early = 0.0;
-    var late = t;
-    for (var k = 0; k < 48; k++) {
+    var late = FITTED_MIN_LENGTH;
+    for (var k = 0; k < 40; k++) {
         let mid = 0.5 * (early + late);
-        if fraction(rod, light, mid, energy, 0.0) >= least {
+        if fitted_fraction(rod, true, mid, energy, 0.0) >= least {
             early = mid;
         } else {
             late = mid;
@@ -196,6 +209,14 @@ fn origin(rod: bool, t: f32, energy: f32, f_t: f32, now: f32, fin: f32) -> f32 {
         return fin;
     }
     let light = !(fin < now);
+    // The course has not begun: it starts where the eye is, exactly.
+    var not_begun = f_t >= 1.0;
+    if frame.course == 1u && rod && !light {
+        not_begun = rod_fall(max(t, 0.0), clamp(energy, 0.0, MAX_ENERGY) / MAX_ENERGY) <= 0.0;
+    }
+    if not_begun {
+        return now;
+    }
     if frame.course == 0u {
         let f = max(f_t, MIN_FRACTION);
         return max(fin + (now - fin) / f, fin * exp(-MAX_LN_RATIO));
@@ -277,10 +298,23 @@ struct Updated {
     sigma: f32,
 }
 
+// adapter::novelty: how new a change from `at` towards `goal` is, 0 to 1, on a course heading to `fin`.
+fn novelty(fin: f32, at: f32, goal: f32) -> f32 {
+    let left = log(fin / at);
+    let step = log(goal / at);
+    var beyond = abs(step);
+    var scale = CHANGE_SCALE;
+    if left * step > 0.0 {
+        beyond = max(abs(step) - abs(left), 0.0);
+        scale = CHANGE_SCALE + abs(left);
+    }
+    return min(beyond / scale, 1.0);
+}
+
 // Course::update: take the frame's target sigma; returns the course and sigma_t. The course goes on from sigma_t
-// at the change towards the target: on the old clock while the target lies the way the course was heading, its
-// start solved for (origin; the clock set back only as far as a reachable start needs, latest_clock); a target on
-// the other side of sigma_t, or a course that has ended, starts a new clock there with E = I t_pre of Eq. (16).
+// at the change towards the target, its start solved for (origin), on a clock set back by how new the change is
+// (novelty): kept within the way the course still had, new for a change of light, with E = I t_pre of Eq. (16) in
+// the same share.
 fn update(course: Course, goal: f32, rod: bool, alpha: f32, beta: f32) -> Updated {
     var c = course;
     let here = course_at(c, since_start(c.start), rod);
@@ -296,13 +330,17 @@ fn update(course: Course, goal: f32, rod: bool, alpha: f32, beta: f32) -> Update
         at = course_at(c, change_since(c.start), rod);
     }
     let age = max(change_since(c.start), 0.0);
-    let heading_on = at.sigma != c.sigma_fin && (c.sigma_fin < at.sigma) == (goal < at.sigma);
+    let w = novelty(c.sigma_fin, at.sigma, goal);
     var next: Course;
-    if heading_on {
-        next = heading_on_course(c, goal, age, at, rod);
+    if w == 0.0 && age <= CLOCK_HORIZON {
+        next = go_on(goal, c.start, c.energy, at, rod);
     } else {
-        let energy = min(adaptation_luminance(at.sigma, alpha, beta) * age, MAX_ENERGY);
-        next = Course(at.sigma, goal, frame.change + frame.change_rest, energy);
+        let fresh = min(adaptation_luminance(at.sigma, alpha, beta) * age, MAX_ENERGY);
+        let energy = c.energy + w * (fresh - c.energy);
+        // The start as an f32 time, and the clock as the course will read it from there, with the curve there.
+        let start = (frame.change - min(age, CLOCK_HORIZON) * (1.0 - w)) + frame.change_rest;
+        let f = fraction(rod, !(goal < at.sigma), change_since(start), energy, 0.0);
+        next = go_on(goal, start, energy, Point(at.sigma, f), rod);
     }
     if before {
         return Updated(next, sigma_at(next, since_start(next.start), rod));
@@ -310,17 +348,17 @@ fn update(course: Course, goal: f32, rod: bool, alpha: f32, beta: f32) -> Update
     return Updated(next, at.sigma);
 }
 
-// Course::heading_on: the course towards `goal` that goes on from `at` on the clock of `c`, `age` at the change.
-fn heading_on_course(c: Course, goal: f32, age: f32, at: Point, rod: bool) -> Course {
-    let clock = latest_clock(rod, age, c.energy, at.f, at.sigma, goal);
-    var start = c.start;
+// Course::go_on: the course towards `goal` that goes on from `at` on the clock from `start`, with `energy`.
+fn go_on(goal: f32, start_in: f32, energy: f32, at: Point, rod: bool) -> Course {
+    let age = change_since(start_in);
+    let clock = latest_clock(rod, age, energy, at.f, at.sigma, goal);
+    var start = start_in;
     var f = at.f;
     if clock != age {
-        // The start as an f32 time, and the clock as the course will read it from there.
         start = (frame.change - clock) + frame.change_rest;
-        f = fraction(rod, is_light(c), change_since(start), c.energy, 0.0);
+        f = fraction(rod, !(goal < at.sigma), change_since(start), energy, 0.0);
     }
-    return Course(origin(rod, change_since(start), c.energy, f, at.sigma, goal), goal, start, c.energy);
+    return Course(origin(rod, change_since(start), energy, f, at.sigma, goal), goal, start, energy);
 }
 
 fn load_course(i: u32, rod: bool) -> Course {
