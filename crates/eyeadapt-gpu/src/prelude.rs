@@ -57,7 +57,6 @@ pub fn constants() -> String {
     // The time course (temporal.wgsl): Table 1, Eq. (16), (17) and the fitted course's phases.
     f("MIN_FRACTION", temporal::MIN_FRACTION as f32);
     f("CHANGE_SCALE", eyeadapt_model::adapter::CHANGE_SCALE as f32);
-    f("CLOCK_HORIZON", eyeadapt_model::adapter::CLOCK_HORIZON as f32);
     f("MAX_LN_RATIO", temporal::MAX_LN_RATIO as f32);
     f("TAU_CONE", temporal::TAU_CONE as f32);
     f("TAU_ROD", temporal::TAU_ROD as f32);

@@ -25,10 +25,6 @@ use crate::{colour, fastmath, schedule, Mapped, ModelError, StaticOperator};
 /// that noise and slow drifts are followed on the course's clock and a change of light starts a new one.
 pub const CHANGE_SCALE: f64 = std::f64::consts::LN_2;
 
-/// The longest clock a course keeps through a change, s: the end of the printed curves (`tau_cone + tau_rod`) and
-/// of the fitted ones up to 4.4 decades (longer fitted rod courses, on S3 by then, go on at S3 from it).
-pub const CLOCK_HORIZON: f64 = crate::temporal::TAU_CONE + crate::temporal::TAU_ROD;
-
 /// A point on a course: `sigma_t`, and `f`, the share of the way still to go there (0 once the course has ended).
 #[derive(Clone, Copy, Debug)]
 struct Point {
@@ -114,18 +110,17 @@ impl Course {
         let at_change = at.sigma;
         let age = (change - f64::from(self.start)).max(0.0);
         let w = novelty(self.sigma_fin, at_change, target);
-        *self = if w == 0.0 && age <= CLOCK_HORIZON {
+        *self = if w == 0.0 {
             Self::go_on(target, change, self.start, f64::from(self.energy), at, system, course)
         } else {
             // Eq. (16): E = I * t_pre, the pixel's adaptation luminance times the time it has spent on its course,
             // in the share the change is new.
             let fresh = (f64::from(receptor.adaptation_luminance(at_change)) * age).min(MAX_ENERGY);
             let energy = f64::from(self.energy) + w * (fresh - f64::from(self.energy));
-            let clock = set_back(age, w);
-            let start = (change - clock) as f32;
+            let direction = if target < at_change { Direction::Dark } else { Direction::Light };
+            let start = (change - set_back(course, system, direction, age, energy, w)) as f32;
             // The clock as the course will read it, from its f32 start, and the curve there.
             let clock = change - f64::from(start);
-            let direction = if target < at_change { Direction::Dark } else { Direction::Light };
             let f = course.fraction(system, direction, clock, energy, 0.0);
             Self::go_on(target, change, start, energy, Point { sigma: at_change, f }, system, course)
         };
@@ -174,10 +169,12 @@ pub fn novelty(sigma_fin: f32, at_change: f32, target: f32) -> f64 {
     (beyond / scale).min(1.0)
 }
 
-/// The clock of a course set back by the novelty `w` of a change: `age` (at most [`CLOCK_HORIZON`]) for 0, a new
-/// clock (0) for 1, in proportion between.
-pub fn set_back(age: f64, w: f64) -> f64 {
-    age.min(CLOCK_HORIZON) * (1.0 - w)
+/// The clock of a course `age` seconds into its curve (towards `direction`, with `energy`) set back by the novelty
+/// `w` of a change, in [`TimeCourse::progress`]: kept for 0, a new clock (0) for 1, in proportion between, so that
+/// a settled eye takes a change half new from the middle of its curve's steep part, and noise from its end.
+pub fn set_back(course: TimeCourse, system: System, direction: Direction, age: f64, energy: f64, w: f64) -> f64 {
+    let progress = course.progress(system, direction, age, energy);
+    course.clock_at(system, direction, (1.0 - w) * progress, energy)
 }
 
 /// Eq. (4) and (11) for a row of adaptation luminances of cones and rods: each pixel's fully adapted
@@ -429,13 +426,6 @@ mod tests {
     }
 
     #[test]
-    fn the_clock_horizon_is_past_the_end_of_every_curve() {
-        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
-            assert!(course.length(4.4) <= CLOCK_HORIZON, "{course:?}: {}", course.length(4.4));
-        }
-    }
-
-    #[test]
     fn novelty_is_continuous_where_the_target_meets_sigma_t() {
         // A course heading down to 1 from sigma_t = 4: a target a hair above or below sigma_t is not new; within
         // the way left, not new; past it by the scale and the way left, or back up by the scale, all new.
@@ -624,8 +614,8 @@ mod tests {
 
     #[test]
     fn a_target_a_hair_either_side_of_sigma_t_leads_to_the_same_course() {
-        // Mid-way through dark adaptation the target comes to sigma_t from below or from above by 1e-6, then the
-        // light halves: the courses after it are the same.
+        // Through dark adaptation the target comes to sigma_t from below or from above by 1e-6, then the light
+        // halves: the courses after it are the same.
         let op = StaticOperator::default();
         for course in [TimeCourse::Paper, TimeCourse::Fitted] {
             for (system, receptor) in [(System::Cone, &op.cone), (System::Rod, &op.rod)] {
@@ -639,9 +629,11 @@ mod tests {
                         c.update(now * 0.5, t, t, system, receptor, course);
                         [0.5, 1.5, 3.0, 10.0, 60.0].map(|d| c.sigma_at(t + d, system, course))
                     };
+                    // Within 1%: where the course has ended, a reversal a hair's width sets its clock back to the
+                    // end of the curve the other way, and the time spent on it (E, Eq. 16) with it.
                     for (a, b) in after(-1e-6).iter().zip(&after(1e-6)) {
                         let what = format!("{course:?} {system:?} at {age} s");
-                        assert!((a / b).ln().abs() < 1e-3, "{what}: {a} from below, {b} from above");
+                        assert!((a / b).ln().abs() < 1e-2, "{what}: {a} from below, {b} from above");
                     }
                 }
             }

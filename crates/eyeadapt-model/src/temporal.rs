@@ -286,6 +286,12 @@ fn rod_distance(left: f64, fall: f64) -> f64 {
     l
 }
 
+/// The time after the end of the delay at which [`rod_fall`] reaches `fall` (log10 units).
+#[inline]
+fn rod_time_to_fall_at_full(fall: f64) -> f64 {
+    rod_time_to_fall(fall) - Fitted::ROD_DELAY.1
+}
+
 /// The fitted time course: `f(t)` as a fraction of the distance in `log sigma` still to go (see [`Fitted`]);
 /// `log_ratio` is that distance at the start, `|log10(sigma_in / sigma_fin)|` (the rod branch runs at fixed rates).
 #[inline]
@@ -352,6 +358,51 @@ impl TimeCourse {
             return t;
         }
         self.time_at_fraction(system, direction, energy, least).min(t)
+    }
+
+    /// How far along its curve a course is after `t` seconds, from 0 (its start) to 2 (its end), rising with `t`:
+    /// over the curve's first, flat part (`f = 1`: the paper's first second, the printed rods' wait for `tau_cone +
+    /// 1 s`, the fitted rods' delay) the share of it gone, `t / t_flat`, 0 to 1; after it `2 - f` (the fitted rods
+    /// in the dark, whose `f` depends on the distance: `1 + fall / (1 + fall)` of their fall in log10 units). A
+    /// clock set back in progress, not in seconds, moves a course's `f` in proportion, not onto a steep second
+    /// ([`crate::adapter::set_back`]).
+    pub fn progress(self, system: System, direction: Direction, t: f64, energy: f64) -> f64 {
+        let flat = self.flat(system, direction, energy);
+        if t <= flat {
+            return if flat > 0.0 { t.max(0.0) / flat } else { 1.0 };
+        }
+        if (self, direction, system) == (Self::Fitted, Direction::Dark, System::Rod) {
+            let fall = rod_fall(t, strength(energy));
+            return 1.0 + fall / (1.0 + fall);
+        }
+        2.0 - self.fraction(system, direction, t, energy, 0.0)
+    }
+
+    /// The time at which a course is `progress` along its curve ([`TimeCourse::progress`] inverted).
+    pub fn clock_at(self, system: System, direction: Direction, progress: f64, energy: f64) -> f64 {
+        let flat = self.flat(system, direction, energy);
+        if progress <= 1.0 {
+            return progress.max(0.0) * flat;
+        }
+        if (self, direction, system) == (Self::Fitted, Direction::Dark, System::Rod) {
+            let share = (progress - 1.0).min(1.0 - 1e-6);
+            return lerp(Fitted::ROD_DELAY, strength(energy)) + rod_time_to_fall_at_full(share / (1.0 - share));
+        }
+        let f = (2.0 - progress).clamp(0.0, 1.0);
+        if f <= 0.0 {
+            return self.length(0.0);
+        }
+        self.time_at_fraction(system, direction, energy, f).max(flat)
+    }
+
+    /// The length of the flat first part of a curve, s: where `f = 1`.
+    fn flat(self, system: System, direction: Direction, energy: f64) -> f64 {
+        match (self, direction, system) {
+            (Self::Paper, Direction::Dark, System::Rod) => TAU_CONE + 1.0,
+            (Self::Paper, _, _) => 1.0,
+            (Self::Fitted, Direction::Dark, System::Rod) => lerp(Fitted::ROD_DELAY, strength(energy)),
+            (Self::Fitted, _, _) => 0.0,
+        }
     }
 
     /// The time at which this course's curve has `least` (0 to 1) still to go: Eq. (14) and (15) and the fitted

@@ -179,11 +179,22 @@ fn latest_clock(rod: bool, t: f32, energy: f32, f_t: f32, now: f32, fin: f32) ->
     return min(time_at_fraction(rod, light, energy, least), t);
 }
 
-// TimeCourse::time_at_fraction for the curves latest_clock asks of: Eq. (15) and the fitted cones' exponential
-// solved for t, the fitted light curves by bisection.
+// TimeCourse::time_at_fraction: the time at which the curve has `least` still to go; Eq. (14), (15) and the fitted
+// cones' exponential solved for t, the fitted light curves by bisection.
 fn time_at_fraction(rod: bool, light: bool, energy: f32, least: f32) -> f32 {
     if frame.course == 0u {
-        return pow(select(RHO_CONE, RHO_ROD, rod), 1.0 - least);
+        if light {
+            return pow(select(RHO_CONE, RHO_ROD, rod), 1.0 - least);
+        }
+        let k = k_from_energy(energy);
+        var tau = TAU_CONE;
+        var offset = 0.0;
+        if rod {
+            tau = TAU_ROD;
+            offset = TAU_CONE;
+        }
+        let end = exp(k / tau);
+        return offset + k / log(least * (exp(k) - end) + end);
     }
     if !light {
         let s = clamp(energy, 0.0, MAX_ENERGY) / MAX_ENERGY;
@@ -200,6 +211,58 @@ fn time_at_fraction(rod: bool, light: bool, energy: f32, least: f32) -> f32 {
         }
     }
     return early;
+}
+
+// TimeCourse::flat: the length of the curve's flat first part (f = 1), s.
+fn flat_part(rod: bool, light: bool, energy: f32) -> f32 {
+    if frame.course == 0u {
+        if rod && !light {
+            return TAU_CONE + 1.0;
+        }
+        return 1.0;
+    }
+    if rod && !light {
+        return lerp_strength(ROD_DELAY_0, ROD_DELAY_1, clamp(energy, 0.0, MAX_ENERGY) / MAX_ENERGY);
+    }
+    return 0.0;
+}
+
+// TimeCourse::progress: how far along its curve a course is after t seconds, 0 to 2.
+fn progress(rod: bool, light: bool, t: f32, energy: f32) -> f32 {
+    let flat = flat_part(rod, light, energy);
+    if t <= flat {
+        if flat > 0.0 {
+            return max(t, 0.0) / flat;
+        }
+        return 1.0;
+    }
+    if frame.course == 1u && rod && !light {
+        let fall = rod_fall(t, clamp(energy, 0.0, MAX_ENERGY) / MAX_ENERGY);
+        return 1.0 + fall / (1.0 + fall);
+    }
+    return 2.0 - fraction(rod, light, t, energy, 0.0);
+}
+
+// TimeCourse::clock_at: the time at which a course is `p` along its curve.
+fn clock_at(rod: bool, light: bool, p: f32, energy: f32) -> f32 {
+    let flat = flat_part(rod, light, energy);
+    if p <= 1.0 {
+        return max(p, 0.0) * flat;
+    }
+    if frame.course == 1u && rod && !light {
+        let share = min(p - 1.0, 1.0 - 1e-6);
+        return flat + rod_time_to_fall(share / (1.0 - share)) - ROD_DELAY_1;
+    }
+    let f = clamp(2.0 - p, 0.0, 1.0);
+    if f <= 0.0 {
+        return course_length(0.0);
+    }
+    return max(time_at_fraction(rod, light, energy, f), flat);
+}
+
+// adapter::set_back: the clock `age` into the curve set back by the novelty w, in progress.
+fn set_back(rod: bool, light: bool, age: f32, energy: f32, w: f32) -> f32 {
+    return clock_at(rod, light, (1.0 - w) * progress(rod, light, age, energy), energy);
 }
 
 // TimeCourse::origin: the sigma_in of a course towards `fin` that stands at `now` `t` seconds after it began, `f_t`
@@ -332,14 +395,15 @@ fn update(course: Course, goal: f32, rod: bool, alpha: f32, beta: f32) -> Update
     let age = max(change_since(c.start), 0.0);
     let w = novelty(c.sigma_fin, at.sigma, goal);
     var next: Course;
-    if w == 0.0 && age <= CLOCK_HORIZON {
+    if w == 0.0 {
         next = go_on(goal, c.start, c.energy, at, rod);
     } else {
         let fresh = min(adaptation_luminance(at.sigma, alpha, beta) * age, MAX_ENERGY);
         let energy = c.energy + w * (fresh - c.energy);
         // The start as an f32 time, and the clock as the course will read it from there, with the curve there.
-        let start = (frame.change - min(age, CLOCK_HORIZON) * (1.0 - w)) + frame.change_rest;
-        let f = fraction(rod, !(goal < at.sigma), change_since(start), energy, 0.0);
+        let light = !(goal < at.sigma);
+        let start = (frame.change - set_back(rod, light, age, energy, w)) + frame.change_rest;
+        let f = fraction(rod, light, change_since(start), energy, 0.0);
         next = go_on(goal, start, energy, Point(at.sigma, f), rod);
     }
     if before {
