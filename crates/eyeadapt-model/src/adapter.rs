@@ -118,10 +118,18 @@ impl Course {
             let fresh = (f64::from(receptor.adaptation_luminance(at_change)) * age).min(MAX_ENERGY);
             let energy = f64::from(self.energy) + w * (fresh - f64::from(self.energy));
             let direction = if target < at_change { Direction::Dark } else { Direction::Light };
-            let start = (change - set_back(course, system, direction, age, energy, w)) as f32;
-            // The clock as the course will read it, from its f32 start, and the curve there.
-            let clock = change - f64::from(start);
-            let f = course.fraction(system, direction, clock, energy, 0.0);
+            // Where the course is along the curve it goes on, on its own energy: known from `at` where it goes on
+            // the way it was, past the curve's flat start.
+            let old = f64::from(self.energy);
+            let by_fall = (course, system, direction) == (TimeCourse::Fitted, System::Rod, Direction::Dark);
+            let known = at.f > 0.0 && direction == self.direction() && !by_fall;
+            let progress = if known && age > course.flat(system, direction, old) {
+                2.0 - at.f
+            } else {
+                course.progress(system, direction, age, old)
+            };
+            let (start, f) = set_back(course, system, direction, progress, energy, w);
+            let start = (change - start) as f32;
             Self::go_on(target, change, start, energy, Point { sigma: at_change, f }, system, course)
         };
         // Solved to pass through `at_change` at the change (but where `origin` bounds the start: a course all but
@@ -169,12 +177,21 @@ pub fn novelty(sigma_fin: f32, at_change: f32, target: f32) -> f64 {
     (beyond / scale).min(1.0)
 }
 
-/// The clock of a course `age` seconds into its curve (towards `direction`, with `energy`) set back by the novelty
-/// `w` of a change, in [`TimeCourse::progress`]: kept for 0, a new clock (0) for 1, in proportion between, so that
-/// a settled eye takes a change half new from the middle of its curve's steep part, and noise from its end.
-pub fn set_back(course: TimeCourse, system: System, direction: Direction, age: f64, energy: f64, w: f64) -> f64 {
-    let progress = course.progress(system, direction, age, energy);
-    course.clock_at(system, direction, (1.0 - w) * progress, energy)
+/// The clock of a course `progress` along its curve (towards `direction`, [`TimeCourse::progress`]) set back by
+/// the novelty `w` of a change, in progress: kept for 0, a new clock (0) for 1, in proportion between, so that a
+/// settled eye takes a change half new from the middle of its curve's steep part, and noise from its end. Returns
+/// the clock on the curve with `energy` and the share of the way still to go there.
+pub fn set_back(
+    course: TimeCourse,
+    system: System,
+    direction: Direction,
+    progress: f64,
+    energy: f64,
+    w: f64,
+) -> (f64, f64) {
+    let progress = (1.0 - w) * progress;
+    let f = if progress <= 1.0 { 1.0 } else { (2.0 - progress).clamp(0.0, 1.0) };
+    (course.clock_at(system, direction, progress, energy), f)
 }
 
 /// Eq. (4) and (11) for a row of adaptation luminances of cones and rods: each pixel's fully adapted

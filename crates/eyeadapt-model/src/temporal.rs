@@ -395,8 +395,9 @@ impl TimeCourse {
         self.time_at_fraction(system, direction, energy, f).max(flat)
     }
 
-    /// The length of the flat first part of a curve, s: where `f = 1`.
-    fn flat(self, system: System, direction: Direction, energy: f64) -> f64 {
+    /// The length of the flat first part of a curve, s: where `f = 1`; past it [`TimeCourse::progress`] is `2 - f`
+    /// (but for the fitted rods in the dark).
+    pub fn flat(self, system: System, direction: Direction, energy: f64) -> f64 {
         match (self, direction, system) {
             (Self::Paper, Direction::Dark, System::Rod) => TAU_CONE + 1.0,
             (Self::Paper, _, _) => 1.0,
@@ -414,14 +415,14 @@ impl TimeCourse {
                 // (e^(K/t) - e^(K/tau)) / (e^K - e^(K/tau)) = least, on t - tau_cone for the rods.
                 let k = k_from_energy(energy);
                 let (tau, offset) = if system == System::Cone { (TAU_CONE, 0.0) } else { (TAU_ROD, TAU_CONE) };
-                let end = (k / tau).exp();
-                offset + k / (least * (k.exp() - end) + end).ln()
+                let end = exp(k / tau);
+                offset + k / ln(least * (exp(k) - end) + end)
             }
             (Self::Paper, Direction::Light) => {
                 let rho = if system == System::Cone { RHO_CONE } else { RHO_ROD };
                 rho.powf(1.0 - least)
             }
-            (Self::Fitted, Direction::Dark) => -lerp(Fitted::CONE_TAU, strength(energy)) * least.ln(),
+            (Self::Fitted, Direction::Dark) => -lerp(Fitted::CONE_TAU, strength(energy)) * ln(least),
             (Self::Fitted, Direction::Light) => {
                 // f falls from 1 at 0 to below 1e-6 by MIN_LENGTH: bisect for the last time it is at `least`.
                 let f = |t: f64| fitted_fraction(system, direction, t, energy, 0.0);

@@ -260,11 +260,6 @@ fn clock_at(rod: bool, light: bool, p: f32, energy: f32) -> f32 {
     return max(time_at_fraction(rod, light, energy, f), flat);
 }
 
-// adapter::set_back: the clock `age` into the curve set back by the novelty w, in progress.
-fn set_back(rod: bool, light: bool, age: f32, energy: f32, w: f32) -> f32 {
-    return clock_at(rod, light, (1.0 - w) * progress(rod, light, age, energy), energy);
-}
-
 // TimeCourse::origin: the sigma_in of a course towards `fin` that stands at `now` `t` seconds after it began, `f_t`
 // its f(t) (the fitted rods in the dark are solved for from their fall).
 fn origin(rod: bool, t: f32, energy: f32, f_t: f32, now: f32, fin: f32) -> f32 {
@@ -402,8 +397,22 @@ fn update(course: Course, goal: f32, rod: bool, alpha: f32, beta: f32) -> Update
         let energy = c.energy + w * (fresh - c.energy);
         // The start as an f32 time, and the clock as the course will read it from there, with the curve there.
         let light = !(goal < at.sigma);
-        let start = (frame.change - set_back(rod, light, age, energy, w)) + frame.change_rest;
-        let f = fraction(rod, light, change_since(start), energy, 0.0);
+        // Where the course is along the curve it goes on, on its own energy: from `at` where it goes on the way it
+        // was, past the curve's flat start.
+        let by_fall = frame.course == 1u && rod && !light;
+        let known = at.f > 0.0 && light == is_light(c) && !by_fall;
+        var p = 0.0;
+        if known && age > flat_part(rod, light, c.energy) {
+            p = 2.0 - at.f;
+        } else {
+            p = progress(rod, light, age, c.energy);
+        }
+        p = (1.0 - w) * p;
+        var f = 1.0;
+        if p > 1.0 {
+            f = clamp(2.0 - p, 0.0, 1.0);
+        }
+        let start = (frame.change - clock_at(rod, light, p, energy)) + frame.change_rest;
         next = go_on(goal, start, energy, Point(at.sigma, f), rod);
     }
     if before {
