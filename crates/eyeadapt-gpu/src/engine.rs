@@ -93,6 +93,7 @@ impl Engine {
     /// The frame's parameters for a `w` × `h` frame (the time fields zero).
     pub fn params(&self, w: usize, h: usize) -> Params {
         let (op, d) = (&self.op, &self.op.display);
+        let [rod_r, rod_g, rod_b] = op.rod_colour();
         Params {
             width: w as u32,
             height: h as u32,
@@ -105,9 +106,9 @@ impl Engine {
             per_peak: 1.0 / d.peak,
             knee: d.knee,
             clip: u32::from(d.highlights == Highlights::Clip),
-            rod_r: op.rod_colour()[0],
-            rod_g: op.rod_colour()[1],
-            rod_b: op.rod_colour()[2],
+            rod_r,
+            rod_g,
+            rod_b,
             ..Params::default()
         }
     }

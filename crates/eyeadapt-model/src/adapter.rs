@@ -51,11 +51,7 @@ impl Course {
     }
 
     fn direction(&self) -> Direction {
-        if self.sigma_fin < self.sigma_in {
-            Direction::Dark
-        } else {
-            Direction::Light
-        }
+        Direction::between(self.sigma_in, self.sigma_fin)
     }
 
     /// `sigma_t` at time `t` (Eq. 14, 15).
@@ -115,21 +111,16 @@ impl Course {
         } else {
             // Eq. (16): E = I * t_pre, the pixel's adaptation luminance times the time it has spent on its course,
             // in the share the change is new.
-            let fresh = (f64::from(receptor.adaptation_luminance(at_change)) * age).min(MAX_ENERGY);
-            let energy = f64::from(self.energy) + w * (fresh - f64::from(self.energy));
-            let direction = if target < at_change { Direction::Dark } else { Direction::Light };
-            // Where the course is along the curve it goes on, on its own energy: known from `at` where it goes on
-            // the way it was, past the curve's flat start.
             let old = f64::from(self.energy);
-            let by_fall = (course, system, direction) == (TimeCourse::Fitted, System::Rod, Direction::Dark);
-            let known = at.f > 0.0 && direction == self.direction() && !by_fall;
-            let progress = if known && age > course.flat(system, direction, old) {
-                2.0 - at.f
-            } else {
-                course.progress(system, direction, age, old)
-            };
-            let (start, f) = set_back(course, system, direction, progress, energy, w);
-            let start = (change - start) as f32;
+            let fresh = (f64::from(receptor.adaptation_luminance(at_change)) * age).min(MAX_ENERGY);
+            let energy = old + w * (fresh - old);
+            let direction = Direction::between(at_change, target);
+            // Where the course is along the curve it goes on, on its own energy: `at.f` where it goes on the way it
+            // was (its curve; not once it has ended).
+            let f_age = (at.f > 0.0 && direction == self.direction()).then_some(at.f);
+            let progress = course.progress(system, direction, age, old, f_age);
+            let (clock, f) = set_back(course, system, direction, progress, energy, w);
+            let start = (change - clock) as f32;
             Self::go_on(target, change, start, energy, Point { sigma: at_change, f }, system, course)
         };
         // Solved to pass through `at_change` at the change (but where `origin` bounds the start: a course all but
@@ -152,8 +143,7 @@ impl Course {
         } else {
             let start = (change - clock) as f32;
             let clock = change - f64::from(start);
-            let direction = if target < at.sigma { Direction::Dark } else { Direction::Light };
-            (start, clock, course.fraction(system, direction, clock, energy, 0.0))
+            (start, clock, course.fraction(system, Direction::between(at.sigma, target), clock, energy, 0.0))
         };
         let sigma_in = course.origin(system, clock, energy, f, at.sigma, target);
         Self { sigma_in, sigma_fin: target, start, energy: energy as f32 }

@@ -70,6 +70,18 @@ pub enum Direction {
     Light,
 }
 
+impl Direction {
+    /// The direction of a course from `sigma_from` to `sigma_to`: dark if it falls, light otherwise.
+    #[inline]
+    pub fn between(sigma_from: f32, sigma_to: f32) -> Self {
+        if sigma_to < sigma_from {
+            Self::Dark
+        } else {
+            Self::Light
+        }
+    }
+}
+
 /// Which time course to follow (docs/time.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum TimeCourse {
@@ -347,7 +359,7 @@ impl TimeCourse {
     /// (`sigma_t >= sigma_fin (1 - f)`, so `f` at least `1 - sigma_now / sigma_fin`). The paper's dark course and
     /// the fitted rods in the dark reach any `sigma_now` at any time. `f_t` is the course's `f(t)`.
     pub fn latest_clock(self, system: System, t: f64, energy: f64, f_t: f64, sigma_now: f32, sigma_fin: f32) -> f64 {
-        let direction = if sigma_fin < sigma_now { Direction::Dark } else { Direction::Light };
+        let direction = Direction::between(sigma_now, sigma_fin);
         let (now, fin) = (f64::from(sigma_now), f64::from(sigma_fin));
         let least = match (self, direction, system) {
             (Self::Paper, Direction::Dark, _) | (Self::Fitted, Direction::Dark, System::Rod) => return t,
@@ -360,22 +372,29 @@ impl TimeCourse {
         self.time_at_fraction(system, direction, energy, least).min(t)
     }
 
+    /// Whether the curve runs on the rods' fall rather than on `f`: the fitted rods in the dark, whose `f` depends
+    /// on the distance ([`fitted_fraction`]).
+    #[inline]
+    pub fn runs_on_fall(self, system: System, direction: Direction) -> bool {
+        (self, direction, system) == (Self::Fitted, Direction::Dark, System::Rod)
+    }
+
     /// How far along its curve a course is after `t` seconds, from 0 (its start) to 2 (its end), rising with `t`:
     /// over the curve's first, flat part (`f = 1`: the paper's first second, the printed rods' wait for `tau_cone +
     /// 1 s`, the fitted rods' delay) the share of it gone, `t / t_flat`, 0 to 1; after it `2 - f` (the fitted rods
     /// in the dark, whose `f` depends on the distance: `1 + fall / (1 + fall)` of their fall in log10 units). A
     /// clock set back in progress, not in seconds, moves a course's `f` in proportion, not onto a steep second
-    /// ([`crate::adapter::set_back`]).
-    pub fn progress(self, system: System, direction: Direction, t: f64, energy: f64) -> f64 {
+    /// ([`crate::adapter::set_back`]). `f_t`, the curve's `f(t)` where the caller has it, spares evaluating it.
+    pub fn progress(self, system: System, direction: Direction, t: f64, energy: f64, f_t: Option<f64>) -> f64 {
         let flat = self.flat(system, direction, energy);
         if t <= flat {
             return if flat > 0.0 { t.max(0.0) / flat } else { 1.0 };
         }
-        if (self, direction, system) == (Self::Fitted, Direction::Dark, System::Rod) {
+        if self.runs_on_fall(system, direction) {
             let fall = rod_fall(t, strength(energy));
             return 1.0 + fall / (1.0 + fall);
         }
-        2.0 - self.fraction(system, direction, t, energy, 0.0)
+        2.0 - f_t.unwrap_or_else(|| self.fraction(system, direction, t, energy, 0.0))
     }
 
     /// The time at which a course is `progress` along its curve ([`TimeCourse::progress`] inverted).
@@ -384,7 +403,7 @@ impl TimeCourse {
         if progress <= 1.0 {
             return progress.max(0.0) * flat;
         }
-        if (self, direction, system) == (Self::Fitted, Direction::Dark, System::Rod) {
+        if self.runs_on_fall(system, direction) {
             let share = (progress - 1.0).min(1.0 - 1e-6);
             return lerp(Fitted::ROD_DELAY, strength(energy)) + rod_time_to_fall_at_full(share / (1.0 - share));
         }
@@ -452,9 +471,9 @@ impl TimeCourse {
         if sigma_now == sigma_fin {
             return sigma_fin;
         }
-        let direction = if sigma_fin < sigma_now { Direction::Dark } else { Direction::Light };
-        let rods_in_the_dark = self == Self::Fitted && (direction, system) == (Direction::Dark, System::Rod);
-        let not_begun = if rods_in_the_dark { rod_fall(t.max(0.0), strength(energy)) <= 0.0 } else { f_t >= 1.0 };
+        let direction = Direction::between(sigma_now, sigma_fin);
+        let on_fall = self.runs_on_fall(system, direction);
+        let not_begun = if on_fall { rod_fall(t.max(0.0), strength(energy)) <= 0.0 } else { f_t >= 1.0 };
         if not_begun {
             return sigma_now; // the course starts where the eye is, exactly
         }
@@ -466,7 +485,7 @@ impl TimeCourse {
             }
             Self::Fitted => {
                 let ln_now = ln(now / fin);
-                if (direction, system) == (Direction::Dark, System::Rod) {
+                if on_fall {
                     let fall = rod_fall(t.max(0.0), strength(energy));
                     rod_distance(ln_now * std::f64::consts::LOG10_E, fall) * std::f64::consts::LN_10
                 } else {
@@ -606,7 +625,7 @@ mod tests {
     fn sigma_after(course: TimeCourse, system: System, t: f64, energy: f64, sigma_in: f32, sigma_fin: f32) -> f32 {
         let ln_ratio = crate::fastmath::ln(sigma_in / sigma_fin);
         let log_ratio = f64::from(ln_ratio.abs() * std::f32::consts::LOG10_E);
-        let direction = if sigma_fin < sigma_in { Direction::Dark } else { Direction::Light };
+        let direction = Direction::between(sigma_in, sigma_fin);
         let f = course.fraction(system, direction, t, energy, log_ratio);
         course.interpolate(sigma_in, sigma_fin, ln_ratio, f)
     }

@@ -227,8 +227,9 @@ fn flat_part(rod: bool, light: bool, energy: f32) -> f32 {
     return 0.0;
 }
 
-// TimeCourse::progress: how far along its curve a course is after t seconds, 0 to 2.
-fn progress(rod: bool, light: bool, t: f32, energy: f32) -> f32 {
+// TimeCourse::progress: how far along its curve a course is after t seconds, 0 to 2; `f_t` the curve's f(t) where
+// `known`.
+fn progress(rod: bool, light: bool, t: f32, energy: f32, known: bool, f_t: f32) -> f32 {
     let flat = flat_part(rod, light, energy);
     if t <= flat {
         if flat > 0.0 {
@@ -239,6 +240,9 @@ fn progress(rod: bool, light: bool, t: f32, energy: f32) -> f32 {
     if frame.course == 1u && rod && !light {
         let fall = rod_fall(t, clamp(energy, 0.0, MAX_ENERGY) / MAX_ENERGY);
         return 1.0 + fall / (1.0 + fall);
+    }
+    if known {
+        return 2.0 - f_t;
     }
     return 2.0 - fraction(rod, light, t, energy, 0.0);
 }
@@ -341,6 +345,11 @@ fn change_since(start: f32) -> f32 {
     return (frame.change - start) + frame.change_rest;
 }
 
+// The start, as an f32 time, of a course `clock` seconds into its curve at the change.
+fn start_at(clock: f32) -> f32 {
+    return (frame.change - clock) + frame.change_rest;
+}
+
 // The change is before the frame (a pre-adaptation that ended earlier).
 fn change_before_frame() -> bool {
     return frame.change < frame.t || (frame.change == frame.t && frame.change_rest < frame.t_rest);
@@ -395,25 +404,16 @@ fn update(course: Course, goal: f32, rod: bool, alpha: f32, beta: f32) -> Update
     } else {
         let fresh = min(adaptation_luminance(at.sigma, alpha, beta) * age, MAX_ENERGY);
         let energy = c.energy + w * (fresh - c.energy);
-        // The start as an f32 time, and the clock as the course will read it from there, with the curve there.
         let light = !(goal < at.sigma);
-        // Where the course is along the curve it goes on, on its own energy: from `at` where it goes on the way it
-        // was, past the curve's flat start.
-        let by_fall = frame.course == 1u && rod && !light;
-        let known = at.f > 0.0 && light == is_light(c) && !by_fall;
-        var p = 0.0;
-        if known && age > flat_part(rod, light, c.energy) {
-            p = 2.0 - at.f;
-        } else {
-            p = progress(rod, light, age, c.energy);
-        }
-        p = (1.0 - w) * p;
+        // Where the course is along the curve it goes on, on its own energy: `at.f` where it goes on the way it was
+        // (its curve; not once it has ended); then adapter::set_back.
+        let known = at.f > 0.0 && light == is_light(c);
+        let p = (1.0 - w) * progress(rod, light, age, c.energy, known, at.f);
         var f = 1.0;
         if p > 1.0 {
             f = clamp(2.0 - p, 0.0, 1.0);
         }
-        let start = (frame.change - clock_at(rod, light, p, energy)) + frame.change_rest;
-        next = go_on(goal, start, energy, Point(at.sigma, f), rod);
+        next = go_on(goal, start_at(clock_at(rod, light, p, energy)), energy, Point(at.sigma, f), rod);
     }
     if before {
         return Updated(next, sigma_at(next, since_start(next.start), rod));
@@ -428,7 +428,7 @@ fn go_on(goal: f32, start_in: f32, energy: f32, at: Point, rod: bool) -> Course 
     var start = start_in;
     var f = at.f;
     if clock != age {
-        start = (frame.change - clock) + frame.change_rest;
+        start = start_at(clock);
         f = fraction(rod, !(goal < at.sigma), change_since(start), energy, 0.0);
     }
     return Course(origin(rod, change_since(start), energy, f, at.sigma, goal), goal, start, energy);
