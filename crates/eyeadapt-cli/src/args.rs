@@ -3,7 +3,7 @@
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use eyeadapt_model::calibration::UserCalibration;
 use eyeadapt_model::display::{
-    Display, HdrDisplay, Highlights, DEFAULT_ADAPTATION, DEFAULT_HDR_ADAPTATION, DEFAULT_HDR_PEAK, DEFAULT_KNEE,
+    Display, HdrDisplay, Highlights, Stage, DEFAULT_ADAPTATION, DEFAULT_HDR_ADAPTATION, DEFAULT_HDR_PEAK, DEFAULT_KNEE,
     DEFAULT_PEAK,
 };
 use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
@@ -393,6 +393,25 @@ impl HdrArg {
     }
 }
 
+/// `--display`: the display stage.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StageArg {
+    /// The display's viewer adapted to the picture: the base around the scene's key, towards the display's white.
+    Adapted,
+    /// The printed chain alone (Eq. 12-13 with one global sigma_disp; betas 5.83 cones, 2.0 rods).
+    Paper,
+}
+
+impl StageArg {
+    /// The model's stage.
+    pub fn stage(self) -> Stage {
+        match self {
+            StageArg::Adapted => Stage::Adapted,
+            StageArg::Paper => Stage::Paper,
+        }
+    }
+}
+
 /// `--highlights`.
 #[derive(ValueEnum, Clone, Copy, Debug)]
 pub enum HighlightsArg {
@@ -465,6 +484,10 @@ pub struct ModelArgs {
     /// Knee of the highlight shoulder, as a fraction of the display peak.
     #[arg(long, value_name = "F", default_value_t = DEFAULT_KNEE, allow_negative_numbers = true)]
     pub knee: f32,
+    /// What follows Eq. 12-13: the display's viewer adapted to the picture (dark regions dark, daylight not bleached,
+    /// night dark), or the printed chain alone (docs/model.md §13).
+    #[arg(long, value_enum, default_value_t = StageArg::Adapted)]
+    pub display: StageArg,
     /// How the local adaptation (bilateral filter) is computed.
     #[arg(long, value_enum, default_value_t = FilterArg::Fast)]
     pub filter: FilterArg,
@@ -507,26 +530,27 @@ impl ModelArgs {
             Some(_) => Display { adaptation: DEFAULT_HDR_ADAPTATION, peak: DEFAULT_HDR_PEAK, ..Display::default() },
             None => Display { adaptation: DEFAULT_ADAPTATION, peak: DEFAULT_PEAK, ..Display::default() },
         };
+        let display = Display {
+            adaptation: self.display_adaptation.unwrap_or(defaults.adaptation),
+            peak: self.display_peak.unwrap_or(defaults.peak),
+            highlights: match self.highlights {
+                HighlightsArg::Shoulder => Highlights::Shoulder,
+                HighlightsArg::Clip => Highlights::Clip,
+            },
+            knee: self.knee,
+            stage: self.display.stage(),
+        };
         StaticOperator {
             sigma_s: match self.sigma_s_px {
                 Some(px) => SpatialSigma::Pixels(px),
                 None => SpatialSigma::Relative(self.sigma_s),
             },
             sigma_g_relative: self.sigma_g,
-            display: Display {
-                adaptation: self.display_adaptation.unwrap_or(defaults.adaptation),
-                peak: self.display_peak.unwrap_or(defaults.peak),
-                highlights: match self.highlights {
-                    HighlightsArg::Shoulder => Highlights::Shoulder,
-                    HighlightsArg::Clip => Highlights::Clip,
-                },
-                knee: self.knee,
-            },
             fov: FieldOfView { degrees: self.fov },
             acuity: self.acuity || self.human,
             glare: (self.glare || self.human).then_some(Glare { age: self.glare_age, pigment: self.glare_pigment }),
             blue_shift: self.blue_shift,
-            ..StaticOperator::default()
+            ..StaticOperator::for_display(display)
         }
     }
 

@@ -250,7 +250,7 @@ fn map_one(
         let total = t0.elapsed();
         let mut report = format!(
             "{} -> {}: {w}x{h} {}, calibration {} = {} cd/m² per unit, primaries {}, filter {}, sigma_s {:.1} px, \
-             fov {}° ({:.1} px/°), acuity {}, glare {}, blue shift {}\n  read {:.0} ms, map {:.0} ms, write {:.0} ms",
+             fov {}° ({:.1} px/°), acuity {}, glare {}, blue shift {}, display stage {}\n  read {:.0} ms, map {:.0} ms, write {:.0} ms",
             job.input.display(),
             job.output.display(),
             info.format,
@@ -264,6 +264,7 @@ fn map_one(
             if op.acuity { "on" } else { "off" },
             glare_text(op.glare.as_ref()),
             if op.blue_shift { "on" } else { "off" },
+            stage_text(op.display.stage),
             ms(t_read),
             ms(t_map),
             ms(total - t_read - t_map)
@@ -365,4 +366,15 @@ pub fn run(args: &MapArgs, verbose: u8, overwrite: bool) -> Result<usize> {
         eprintln!("{} of {} files written{}", jobs.len() - failed.len(), jobs.len(), failures(&failed));
     }
     Ok(failed.len())
+}
+
+/// `map -v`'s words for the display stage: which, and why it is the default (docs/model.md §13).
+fn stage_text(stage: eyeadapt_model::display::Stage) -> &'static str {
+    match stage {
+        eyeadapt_model::display::Stage::Paper => "paper (Eq. 12-13 alone, betas 5.83 cones / 2.0 rods)",
+        _ => {
+            "adapted (the default: the display's viewer adapted to the picture, so dark regions read dark and \
+              daylight is not bleached; --display paper for the printed chain)"
+        }
+    }
 }

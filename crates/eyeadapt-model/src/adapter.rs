@@ -12,7 +12,7 @@
 //! timestamps, not their count: with the scene constant between frames, the frame at `t` does not depend on how many
 //! frames came before it.
 
-use crate::display::display_pixel_tinted;
+use crate::display::{display_pixel_tinted, paper_base, stage_gain};
 use crate::filter::AdaptationFilter;
 use crate::frame::{Frame, Plane};
 use crate::local::{self, AdaptationMaps};
@@ -374,6 +374,9 @@ impl<'f> Adapter<'f> {
         };
         let (op, course) = (self.operator, self.course);
         let (sigma_disp, rod_rgb) = (op.display.sigma(), op.rod_colour());
+        // The display stage's key is the scene's, shown to an eye adapted to it (docs/model.md §13): an eye not yet
+        // adapted sees the picture darker or brighter than that, as in the paper's chain.
+        let key = op.picture_key(&scene);
         let (cone, rod) = (maps.cone.values(), maps.rod.values());
         let mut display = scene;
         // Each pixel's targets (Eq. 4, 11) are computed a row at a time ([`row_targets`]), not stored for the frame:
@@ -388,12 +391,17 @@ impl<'f> Adapter<'f> {
             row_of_targets,
             move |targets, y, pixels, courses| {
                 let at = y * w..(y + 1) * w;
-                row_targets(op, targets, &cone[at.clone()], &rod[at]);
-                for ((p, c), target) in pixels.iter_mut().zip(courses.iter_mut()).zip(targets.iter()) {
+                let (cone, rod) = (&cone[at.clone()], &rod[at]);
+                row_targets(op, targets, cone, rod);
+                let pixel = pixels.iter_mut().zip(courses.iter_mut()).zip(targets.iter()).zip(cone.iter().zip(rod));
+                for (((p, c), target), (&ia_cone, &ia_rod)) in pixel {
                     let sigma_cone = c[0].update(target[0], t, change, System::Cone, &op.cone, course);
                     let sigma_rod = c[1].update(target[1], t, change, System::Rod, &op.rod, course);
                     let y_rod = colour::scotopic(*p);
-                    *p = display_pixel_tinted(*p, y_rod, sigma_cone, sigma_rod, target[2], sigma_disp, rod_rgb);
+                    let shown = display_pixel_tinted(*p, y_rod, sigma_cone, sigma_rod, target[2], sigma_disp, rod_rgb);
+                    let base = paper_base(ia_cone, ia_rod, sigma_cone, sigma_rod, target[2], sigma_disp);
+                    let gain = stage_gain(base, &key);
+                    *p = shown.map(|v| v * gain);
                 }
             },
         );

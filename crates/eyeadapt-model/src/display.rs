@@ -1,5 +1,6 @@
-//! The display: inverse response for the viewer of the display, colour, and the highlight shoulder of SDR and HDR
-//! displays (Ledda et al. 2004, section 4.4, Eq. 12-13; docs/model.md §6, §7 and §9).
+//! The display: inverse response for the viewer of the display, colour (Ledda et al. 2004, section 4.4, Eq. 12-13),
+//! the display stage that follows them (the viewer of the display adapted to the picture), and the highlight shoulder
+//! of SDR and HDR displays (docs/model.md §6, §7, §9 and §13).
 
 use crate::colour::{self, Chromaticities, Mat3f};
 use crate::photoreceptor::{relayed_luminance, Receptor};
@@ -47,6 +48,90 @@ pub enum Highlights {
     Clip,
 }
 
+/// Where the display stage puts the base of the picture: the display viewer's adaptation to the picture, as a
+/// power of the base relative to the key (docs/model.md §13): `1 / (1 - alpha w)` for a viewer whose adaptation
+/// follows the displayed picture locally with weight `w`; 2 is `w = 0.72`.
+pub const STAGE_GAMMA: f32 = 2.0;
+
+/// The display stage's white of the base, as a fraction of the peak: the base approaches it (a Michaelis-Menten
+/// saturation), leaving the rest of the range to local detail and the shoulder (docs/model.md §13).
+pub const STAGE_WHITE: f32 = 0.8;
+
+/// The display stage's gain on the key: a scene whose key the paper shows at `L_da` shows it at half of that
+/// before the saturation, `0.5 * 40 * 80 / (20 + 80) = 16` cd/m² on the default SDR display, the display's middle
+/// grey (CIECAM02's background of 20% of the white, less the saturation; docs/model.md §13).
+pub const STAGE_KEY_GAIN: f32 = 0.5;
+
+/// What follows Eq. (12)-(13) (docs/model.md §13).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Stage {
+    /// The viewer of the display adapted to the picture: the base of the picture around its key expanded as a
+    /// partly local adaptation of that viewer implies, saturating towards the display's white
+    /// ([`stage_gain`]); betas 2.0 for cones and 5.83 for rods.
+    #[default]
+    Adapted,
+    /// The printed chain alone: Eq. (12)-(13) with one global `sigma_disp`, betas 5.83 for cones and 2.0 for rods.
+    Paper,
+}
+
+impl Stage {
+    /// The cones and rods (Eq. 4) this stage's chain uses: which beta is whose (docs/model.md §4).
+    pub fn receptors(self) -> [Receptor; 2] {
+        match self {
+            Stage::Adapted => [Receptor::CONE, Receptor::ROD],
+            Stage::Paper => [Receptor::CONE_PRINTED, Receptor::ROD_PRINTED],
+        }
+    }
+}
+
+/// The display stage's constants for one picture ([`Display::key`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PictureKey {
+    /// The paper's display luminance (Eq. 12-13) of a uniform field at the scene's key, cd/m².
+    pub paper: f32,
+    /// What the stage makes of it before the saturation, `STAGE_KEY_GAIN * paper`, cd/m².
+    pub shown: f32,
+    /// The white the base saturates towards, `STAGE_WHITE * peak`, cd/m²; 0 for [`Stage::Paper`] (no stage).
+    pub white: f32,
+}
+
+impl PictureKey {
+    /// The key of the printed chain: no stage, every gain 1.
+    pub const PAPER: Self = Self { paper: 1.0, shown: 1.0, white: 0.0 };
+}
+
+/// The display stage at one pixel (docs/model.md §13): the factor by which the pixel's display luminance (Eq. 12-13)
+/// is multiplied, given `base`, the paper's display luminance of the pixel's own adaptation luminance (the same chain
+/// with `Y = I_A`, [`paper_base`]). With `r = base / key.paper`,
+///
+/// ```text
+/// v = key.shown * r^STAGE_GAMMA,        B = white * v / (v + white),        gain = B / base
+/// ```
+///
+/// so the local detail `Y / I_A` the model gives is kept, the base is expanded around the key (dark regions dark), and
+/// it approaches the display's white without reaching it. 1 exactly without a stage (`white` 0).
+#[inline]
+pub fn stage_gain(base: f32, key: &PictureKey) -> f32 {
+    if key.white == 0.0 {
+        return 1.0;
+    }
+    let r = base / key.paper;
+    let v = key.shown * r * r; // STAGE_GAMMA = 2
+                               // B / base = white * shown * r / (paper * (v + white)): no division by a base that may be tiny.
+    key.white * key.shown * r / (key.paper * (v + key.white))
+}
+
+/// The paper's display luminance (Eq. 12-13, closed form) of a pixel whose luminance equals its adaptation
+/// luminance: `mes * sigma_disp * I_A,cone / sigma_cone + (1 - mes) * sigma_disp * I_A,rod / sigma_rod`, cd/m². The
+/// base of the picture that [`stage_gain`] maps; `sigma` is the eye's current half-saturation (Eq. 4, or the time
+/// course's `sigma_t`).
+#[inline]
+pub fn paper_base(ia_cone: f32, ia_rod: f32, sigma_cone: f32, sigma_rod: f32, mes: f32, sigma_disp: f32) -> f32 {
+    mes * relayed_luminance(ia_cone, sigma_cone, sigma_disp)
+        + (1.0 - mes) * relayed_luminance(ia_rod, sigma_rod, sigma_disp)
+}
+
 /// The viewer of the display.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Display {
@@ -58,6 +143,8 @@ pub struct Display {
     pub highlights: Highlights,
     /// Knee of the shoulder as a fraction of the peak, in (0, 1).
     pub knee: f32,
+    /// What follows Eq. (12)-(13).
+    pub stage: Stage,
 }
 
 impl Default for Display {
@@ -67,6 +154,7 @@ impl Default for Display {
             peak: DEFAULT_PEAK,
             highlights: Highlights::Shoulder,
             knee: DEFAULT_KNEE,
+            stage: Stage::Adapted,
         }
     }
 }
@@ -92,9 +180,22 @@ impl Display {
         Ok(())
     }
 
-    /// `sigma_disp`: the cones' half-saturation of the display viewer, Eq. (4) at `L_da` (text after Eq. 13).
+    /// `sigma_disp`: the cones' half-saturation of the display viewer, Eq. (4) at `L_da` (text after Eq. 13), with
+    /// the cones of this display's stage ([`Stage::receptors`]).
     pub fn sigma(&self) -> f32 {
-        Receptor::CONE.half_saturation(self.adaptation)
+        self.stage.receptors()[0].half_saturation(self.adaptation)
+    }
+
+    /// The display stage's constants for a picture whose paper display luminance of a uniform field at the scene's
+    /// key is `paper` cd/m² ([`crate::StaticOperator::picture_key`]).
+    pub fn key(&self, paper: f32) -> PictureKey {
+        match self.stage {
+            Stage::Paper => PictureKey::PAPER,
+            Stage::Adapted => {
+                let paper = paper.max(f32::MIN_POSITIVE);
+                PictureKey { paper, shown: STAGE_KEY_GAIN * paper, white: STAGE_WHITE * self.peak }
+            }
+        }
     }
 
     /// [`Display::to_sdr`] for every pixel of a frame of display luminance, in place (a second frame-sized buffer

@@ -3,7 +3,10 @@
 //! 1. photopic `Y` and scotopic `Y'` (Eq. 6, 7), [`local::luminance_planes`];
 //! 2. local adaptation `I_A` of cones and rods, the bilateral filter (Eq. 8-10), [`local::adaptation_maps`];
 //! 3. half-saturation `sigma` (Eq. 4, 5), mesopic factor (Eq. 11), cone and rod response and the display's inverse
-//!    response (Eq. 1-3, 12, 13), colour ([`display::display_pixel`]).
+//!    response (Eq. 1-3, 12, 13), colour ([`display::display_pixel`]);
+//! 4. the display stage (docs/model.md §13): the viewer of the display adapted to the picture, the base of the
+//!    picture around the scene's key ([`StaticOperator::picture_key`]) mapped by [`display::stage_gain`]; none with
+//!    [`display::Stage::Paper`].
 //!
 //! Beyond the paper, each off by default:
 //! - `glare` (docs/model.md §11): before step 1 the scene is replaced by what the retina receives, the eye's scatter
@@ -52,12 +55,20 @@ pub struct StaticOperator {
 
 impl Default for StaticOperator {
     fn default() -> Self {
+        Self::for_display(Display::default())
+    }
+}
+
+impl StaticOperator {
+    /// The default operator for `display`, with the cones and rods of its stage ([`display::Stage::receptors`]).
+    pub fn for_display(display: Display) -> Self {
+        let [cone, rod] = display.stage.receptors();
         Self {
             sigma_s: SpatialSigma::default(),
             sigma_g_relative: SIGMA_G_RELATIVE,
-            cone: Receptor::CONE,
-            rod: Receptor::ROD,
-            display: Display::default(),
+            cone,
+            rod,
+            display,
             fov: FieldOfView::default(),
             acuity: false,
             glare: None,
@@ -223,9 +234,32 @@ impl StaticOperator {
         ]
     }
 
-    /// Eq. (4), (5), (11), (12), (13) for every pixel, given the adaptation maps: the scene (cd/m²) becomes display
-    /// luminance (cd/m²) in place.
+    /// The display stage's constants for `scene` (cd/m²; docs/model.md §13): the scene's key, the log-averages of
+    /// its photopic and scotopic luminance over the pixels that have light, shown by the paper's chain
+    /// (Eq. 4, 11-13) as a uniform field to an eye adapted to it.
+    pub fn picture_key(&self, scene: &Frame) -> display::PictureKey {
+        if self.display.stage == display::Stage::Paper {
+            return display::PictureKey::PAPER;
+        }
+        let floor = local::LUMINANCE_FLOOR;
+        let (sum_y, sum_s, count) = scene.pixels().iter().filter(|p| colour::photopic(**p) > 0.0).fold(
+            (0.0f64, 0.0f64, 0usize),
+            |(a, b, n), &p| {
+                let ln = |v: f32| f64::from(fastmath::ln(v.max(floor)));
+                (a + ln(colour::photopic(p)), b + ln(colour::scotopic(p)), n + 1)
+            },
+        );
+        let n = count.max(1) as f64;
+        let (key_cone, key_rod) = (((sum_y / n).exp() as f32).max(floor), ((sum_s / n).exp() as f32).max(floor));
+        let [sigma_cone, sigma_rod, mes] = self.adapted(key_cone, key_rod);
+        let paper = display::paper_base(key_cone, key_rod, sigma_cone, sigma_rod, mes, self.display.sigma());
+        self.display.key(paper)
+    }
+
+    /// Eq. (4), (5), (11), (12), (13) and the display stage for every pixel, given the adaptation maps: the scene
+    /// (cd/m²) becomes display luminance (cd/m²) in place.
     pub fn respond_in_place(&self, frame: &mut Frame, adaptation: &AdaptationMaps) {
+        let key = self.picture_key(frame);
         let (sigma_disp, rod_rgb) = (self.display.sigma(), self.rod_colour());
         let (cone, rod) = (adaptation.cone.values(), adaptation.rod.values());
         let (w, op) = (frame.width(), *self);
@@ -235,7 +269,7 @@ impl StaticOperator {
             let at = y * w..(y + 1) * w;
             for (p, (&ia_cone, &ia_rod)) in row.iter_mut().zip(cone[at.clone()].iter().zip(&rod[at])) {
                 let [sigma_cone, sigma_rod, mes] = op.adapted(ia_cone, ia_rod);
-                *p = display::display_pixel_tinted(
+                let shown = display::display_pixel_tinted(
                     *p,
                     colour::scotopic(*p),
                     sigma_cone,
@@ -244,6 +278,9 @@ impl StaticOperator {
                     sigma_disp,
                     rod_rgb,
                 );
+                let base = display::paper_base(ia_cone, ia_rod, sigma_cone, sigma_rod, mes, sigma_disp);
+                let gain = display::stage_gain(base, &key);
+                *p = shown.map(|c| c * gain);
             }
         });
     }

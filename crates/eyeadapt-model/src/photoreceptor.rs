@@ -8,12 +8,13 @@ pub const N: f32 = 0.73;
 /// Exponent `alpha` of the half-saturation, Eq. (4): 0.69 (Xie and Stockham 1989, as the paper gives it).
 pub const ALPHA: f32 = 0.69;
 
-/// Scale `beta` of the cones' half-saturation, Eq. (4), in cd/m² (paper, after Eq. 5).
-pub const BETA_CONE: f32 = 5.83;
+/// Scale `beta` of the cones' half-saturation, Eq. (4), in cd/m²: the paper gives "a value between 5.83 and 2.0
+/// depending on the receptor" (after Eq. 5); the cones take 2.0 and the rods 5.83, the assignment under which a
+/// scene seen by rods shows darker than one seen by cones, as the paper's night figures imply (docs/model.md §4).
+pub const BETA_CONE: f32 = 2.0;
 
-/// Scale `beta` of the rods' half-saturation, Eq. (4), in cd/m²: rods are the more sensitive system, so the
-/// smaller value of the paper's range (docs/model.md §4).
-pub const BETA_ROD: f32 = 2.0;
+/// Scale `beta` of the rods' half-saturation, Eq. (4), in cd/m² (see [`BETA_CONE`]).
+pub const BETA_ROD: f32 = 5.83;
 
 /// The constants of one photoreceptor system: `sigma = beta * I_A^alpha` (Eq. 4, 5).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,6 +30,11 @@ impl Receptor {
     pub const CONE: Self = Self { alpha: ALPHA, beta: BETA_CONE };
     /// The rods of the paper (Eq. 3, 4).
     pub const ROD: Self = Self { alpha: ALPHA, beta: BETA_ROD };
+    /// The cones of the other reading of the paper's betas, 5.83 for cones and 2.0 for rods: the printed chain of
+    /// `--display paper` (docs/model.md §4).
+    pub const CONE_PRINTED: Self = Self { alpha: ALPHA, beta: BETA_ROD };
+    /// The rods of that reading (see [`Receptor::CONE_PRINTED`]).
+    pub const ROD_PRINTED: Self = Self { alpha: ALPHA, beta: BETA_CONE };
 
     /// Ledda et al. 2004, Eq. (4)/(5): half-saturation `sigma = I_A^alpha * beta` from the adaptation luminance
     /// `i_a` (cd/m²).
