@@ -484,8 +484,8 @@ pub struct ModelArgs {
     /// Knee of the highlight shoulder, as a fraction of the display peak.
     #[arg(long, value_name = "F", default_value_t = DEFAULT_KNEE, allow_negative_numbers = true)]
     pub knee: f32,
-    /// What follows Eq. 12-13: the display's viewer adapted to the picture (dark regions dark, daylight not bleached,
-    /// night dark), or the printed chain alone (docs/model.md §13).
+    /// What follows Eq. 12-13: the display's viewer adapted to the picture (dark regions dark, night dark, a
+    /// brighter scene brighter), or the printed chain alone (docs/model.md §13).
     #[arg(long, value_enum, default_value_t = StageArg::Adapted)]
     pub display: StageArg,
     /// How the local adaptation (bilateral filter) is computed.

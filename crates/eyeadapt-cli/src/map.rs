@@ -374,7 +374,7 @@ fn stage_text(stage: eyeadapt_model::display::Stage) -> &'static str {
         eyeadapt_model::display::Stage::Paper => "paper (Eq. 12-13 alone, betas 5.83 cones / 2.0 rods)",
         _ => {
             "adapted (the default: the display's viewer adapted to the picture, so dark regions read dark and \
-              daylight is not bleached; --display paper for the printed chain)"
+              night is dark; --display paper for the printed chain)"
         }
     }
 }

@@ -176,9 +176,12 @@ impl Engine {
             return Err(GpuError::TooLarge { what: "the scene", bytes: (12 * w * h) as u64, limit: u32::MAX as u64 });
         }
         self.frame_buffers(w, h)?;
+        // The display stage's key is the scene's (docs/model.md §13), computed here, where the scene is.
+        let key = self.op.picture_key(scene);
+        let params = Params { key_paper: key.paper, key_shown: key.shown, key_white: key.white, ..*params };
         let f = self.frame.as_ref().expect("made above");
         let q = &self.gpu.queue;
-        q.write_buffer(&f.params, 0, bytemuck::bytes_of(params));
+        q.write_buffer(&f.params, 0, bytemuck::bytes_of(&params));
         q.write_buffer(&f.bounds, 0, bytemuck::cast_slice(&[f32::MAX.to_bits(), 0, f32::MAX.to_bits(), 0]));
         q.write_buffer(&f.scene, 0, bytemuck::cast_slice(scene.pixels()));
         Ok(())

@@ -513,13 +513,34 @@ mod tests {
         }
     }
 
+    /// The printed chain (no display stage): the time course's own tests, whose bounds on display luminance are
+    /// those of Eq. 12-13 (the display stage of docs/model.md §13 maps that luminance again).
+    fn printed() -> StaticOperator {
+        StaticOperator::default().printed_chain()
+    }
+
+    #[test]
+    fn the_settled_frame_under_the_display_stage_is_maps() {
+        // After lights-on and after lights-off the settled frame equals `map` of the same scene, with the stage.
+        for course in [TimeCourse::Paper, TimeCourse::Fitted] {
+            for (before, after, settled_at) in [(0.01, 1000.0, 400.0), (1000.0, 0.01, 4000.0)] {
+                let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+                a.pre_adapt(PreAdaptation::Luminance(before), 600.0, 0.0).unwrap();
+                let scene = grey(after);
+                let fixed = luminance(&StaticOperator::default().map(&scene, &Exact).unwrap().display);
+                let settled = luminance(&a.process(&scene, settled_at).unwrap().display);
+                assert!((settled / fixed - 1.0).abs() < 0.01, "{course:?} {before} -> {after}: {settled} vs {fixed}");
+            }
+        }
+    }
+
     #[test]
     fn light_adaptation_starts_overexposed_and_settles() {
         for course in [TimeCourse::Paper, TimeCourse::Fitted] {
-            let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+            let mut a = Adapter::new(printed(), &Exact, course).unwrap();
             a.pre_adapt(PreAdaptation::Luminance(0.01), 600.0, 0.0).unwrap();
             let bright = grey(1000.0);
-            let fixed = luminance(&StaticOperator::default().map(&bright, &Exact).unwrap().display);
+            let fixed = luminance(&printed().map(&bright, &Exact).unwrap().display);
             let first = luminance(&a.process(&bright, 0.0).unwrap().display);
             assert!(first > 5.0 * fixed, "{course:?}: over-exposed at first: {first} vs {fixed}");
             let settled = luminance(&a.process(&bright, 200.0).unwrap().display);
@@ -661,7 +682,7 @@ mod tests {
         // on adapting on the clock of the first change: at 620 s the rods (which begin at 601 s, Eq. 14 on
         // t - tau_cone) have recovered as they would without the second step, not held until 631 s by a restart.
         let at = |second: f32, t_end: f64| {
-            let mut a = Adapter::new(StaticOperator::default(), &Exact, TimeCourse::Paper).unwrap();
+            let mut a = Adapter::new(printed(), &Exact, TimeCourse::Paper).unwrap();
             a.pre_adapt(PreAdaptation::Luminance(1000.0), 300.0, 0.0).unwrap();
             let mut y = 0.0;
             for t in [0.0, 10.0, 30.0, 100.0, 600.0, t_end] {
@@ -698,7 +719,7 @@ mod tests {
         // darker every frame but while the printed curve catches up once, having held the eye for its first
         // second or two (Eq. 14: `f = 1` for `t <= 1 s`, then 0.05 by 1.33 s with `K = 12`), as after a step.
         for course in [TimeCourse::Paper, TimeCourse::Fitted] {
-            let mut a = Adapter::new(StaticOperator::default(), &Exact, course).unwrap();
+            let mut a = Adapter::new(printed(), &Exact, course).unwrap();
             let mut last: Option<f32> = None;
             let mut brighter = Vec::new();
             for i in 0..300 {

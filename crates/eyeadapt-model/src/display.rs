@@ -438,6 +438,32 @@ mod tests {
     }
 
     #[test]
+    fn stage_gain_by_hand() {
+        // Key shown by the paper at 40 cd/m², white 80: a pixel whose base is the key's, r = 1, v = 20,
+        // B = 80 * 20 / 100 = 16, gain 0.4; a base of 4 (r = 0.1), v = 0.2, B = 80 * 0.2 / 80.2 = 0.19950, gain
+        // 0.049875; a base of 400 (r = 10), v = 2000, B = 80 * 2000 / 2080 = 76.923, gain 0.19231.
+        let key = Display::default().key(40.0);
+        assert_eq!((key.paper, key.shown, key.white), (40.0, 20.0, 80.0));
+        for (base, gain) in [(40.0, 0.4), (4.0, 0.049_875), (400.0, 0.192_31)] {
+            assert!((stage_gain(base, &key) / gain - 1.0).abs() < 1e-4, "{base}: {}", stage_gain(base, &key));
+        }
+        // The printed chain has no stage: every gain is 1 exactly.
+        let paper = Display { stage: Stage::Paper, ..Display::default() }.key(40.0);
+        assert_eq!(paper, PictureKey::PAPER);
+        assert!([1e-9, 0.3, 40.0, 1e9].iter().all(|&b| stage_gain(b, &paper) == 1.0));
+    }
+
+    #[test]
+    fn the_paper_stage_reads_the_betas_the_other_way() {
+        // Cones 5.83 and rods 2.0 for the printed chain (sigma_disp 74.317 at 40 cd/m²); 2.0 and 5.83 otherwise
+        // (25.502): the cones' beta cancels from photopic results, the rods show 8.5 = (5.83 / 2)^2 times darker.
+        let paper = Display { stage: Stage::Paper, ..Display::default() };
+        assert!((paper.sigma() - 74.317).abs() < 1e-2 && (Display::default().sigma() - 25.502).abs() < 1e-2);
+        assert_eq!(Stage::Paper.receptors()[0].beta, 5.83);
+        assert_eq!(Stage::Adapted.receptors()[1].beta, 5.83);
+    }
+
+    #[test]
     fn scotopic_pixel_is_grey() {
         let out = display_pixel([0.001, 0.0002, 0.0001], 0.0005, 1.0, 0.1, 0.0, 74.3);
         assert!(out[0] == out[1] && out[1] == out[2] && out[0] > 0.0);

@@ -105,6 +105,14 @@ impl StaticOperator {
         self.display.validate()
     }
 
+    /// This operator with the printed chain alone: no display stage, and the betas of that reading
+    /// ([`display::Stage::Paper`]). The paper's experiments (`validation`) run on it, the chain they were made for.
+    pub fn printed_chain(&self) -> Self {
+        let display = Display { stage: display::Stage::Paper, ..self.display };
+        let [cone, rod] = display.stage.receptors();
+        Self { display, cone, rod, ..*self }
+    }
+
     /// The bilateral kernel for a frame of this size.
     pub fn kernel(&self, width: usize, height: usize) -> BilateralKernel {
         BilateralKernel { sigma_s: self.sigma_s.pixels(width, height), sigma_g_relative: self.sigma_g_relative }
@@ -293,16 +301,76 @@ mod tests {
 
     #[test]
     fn uniform_photopic_scene_by_hand() {
-        // A uniform grey of 400 cd/m²: I_A = 400 (the filter of a constant is that constant), mes = 1,
-        // sigma_cone = 400^0.69 * 5.83 = 363.994, sigma_disp = 74.317: Y_out = 74.317 * 400 / 363.994 = 81.670.
+        // A uniform grey of 400 cd/m²: I_A = 400 (the filter of a constant is that constant), mes = 1. The printed
+        // chain (--display paper, betas 5.83 / 2.0): sigma_cone = 400^0.69 * 5.83 = 363.994, sigma_disp = 74.317,
+        // Y_out = 74.317 * 400 / 363.994 = 81.670. The display stage: its base is that 81.670, and so is the key's
+        // (the scene is its own key), r = 1, v = 0.5 * 81.670 = 40.835, B = 80 * 40.835 / 120.835 = 27.035.
         let scene = Frame::filled(16, 12, [400.0; 3]).unwrap();
+        let paper = StaticOperator::for_display(Display { stage: display::Stage::Paper, ..Display::default() });
         for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::forced()] {
-            let m = StaticOperator::default().map(&scene, filter).unwrap();
-            for p in m.display.pixels() {
-                assert!((p[1] - 81.670).abs() < 0.01, "{}: {p:?}", filter.name());
+            for (op, expected) in [(paper, 81.670), (StaticOperator::default(), 27.035)] {
+                let m = op.map(&scene, filter).unwrap();
+                for p in m.display.pixels() {
+                    assert!((p[1] - expected).abs() < 0.01, "{}: {p:?} vs {expected}", filter.name());
+                }
+                assert!(m.adaptation.cone.values().iter().all(|v| (v - 400.0).abs() < 0.01));
             }
-            assert!(m.adaptation.cone.values().iter().all(|v| (v - 400.0).abs() < 0.01));
         }
+    }
+
+    #[test]
+    fn uniform_fields_under_the_display_stage() {
+        // Uniform grey fields from 1e-4 to 1e4 cd/m² (docs/model.md §13): display luminance strictly increasing, a
+        // log-log slope of at least 0.2 in every decade from 1e-3 to 1e3 (no mesopic plateau), a 0.01 cd/m² field
+        // at no more than 10% of the peak and a 1000 cd/m² field below the shoulder's knee.
+        let op = StaticOperator::default();
+        let shown = |l: f32| {
+            let m = op.map(&Frame::filled(8, 8, [l; 3]).unwrap(), &Exact).unwrap();
+            colour::photopic(m.display.pixels()[27])
+        };
+        let fields: Vec<(f32, f32)> = (-8..=8).map(|k| 10f32.powf(k as f32 / 2.0)).map(|l| (l, shown(l))).collect();
+        for w in fields.windows(2) {
+            assert!(w[1].1 > w[0].1, "not increasing: {:?}", w);
+        }
+        for e in -3..3 {
+            let (lo, hi) = (shown(10f32.powi(e)), shown(10f32.powi(e + 1)));
+            let slope = (hi / lo).log10();
+            assert!(slope >= 0.2, "slope {slope} from 1e{e} to 1e{}", e + 1);
+        }
+        assert!(shown(0.01) <= 0.1 * op.display.peak, "0.01 cd/m²: {}", shown(0.01));
+        assert!(shown(1000.0) < op.display.knee * op.display.peak, "1000 cd/m²: {}", shown(1000.0));
+        // A brighter scene still shows brighter: daylight above an interior, not normalized away.
+        assert!(shown(5000.0) > 1.3 * shown(100.0));
+    }
+
+    #[test]
+    fn the_display_stage_keeps_local_detail_and_darkens_the_dark_region() {
+        // Two halves, 1 and 1000 cd/m², each with a 10% texture. The stage multiplies each pixel by its base's
+        // gain: the texture's relative contrast within each half is the printed chain's, and the dark half shows
+        // darker against the bright one than in the printed chain.
+        let (w, h) = (64, 16);
+        let pixels = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let l = if x < w / 2 { 1.0 } else { 1000.0 } * (1.0 + 0.1 * ((x + y) % 2) as f32);
+                [l; 3]
+            })
+            .collect();
+        let scene = Frame::new(w, h, pixels).unwrap();
+        let paper = StaticOperator::for_display(Display { stage: display::Stage::Paper, ..Display::default() });
+        let y = |op: &StaticOperator| -> Vec<f32> {
+            op.map(&scene, &Exact).unwrap().display.pixels().iter().map(|&p| colour::photopic(p)).collect()
+        };
+        let (a, p) = (y(&StaticOperator::default()), y(&paper));
+        let at = |v: &[f32], x: usize, y: usize| v[y * w + x];
+        for (x0, y0) in [(8, 8), (48, 8)] {
+            let (ra, rp) = (at(&a, x0 + 1, y0) / at(&a, x0, y0), at(&p, x0 + 1, y0) / at(&p, x0, y0));
+            // Y / I_A is kept exactly; I_A itself follows part of a 10% texture (the range kernel's sigma_g is 15%),
+            // and that part is base, which the stage expands: within 2% here.
+            assert!((ra / rp - 1.0).abs() < 2e-2, "detail at {x0}: {ra} vs {rp}");
+        }
+        let contrast = |v: &[f32]| at(v, 48, 8) / at(v, 8, 8);
+        assert!(contrast(&a) > 3.0 * contrast(&p), "{} vs {}", contrast(&a), contrast(&p));
     }
 
     #[test]

@@ -94,12 +94,13 @@ mod tests {
 
     #[test]
     fn half_saturation_by_hand() {
-        // 100^0.69 = 10^1.38 = 23.98833; * 5.83 = 139.852 cd/m².
-        assert!((Receptor::CONE.half_saturation(100.0) - 139.852).abs() < 1e-2);
+        // 100^0.69 = 10^1.38 = 23.98833; * 5.83 = 139.852 cd/m² (the rods'; the printed chain's cones).
+        assert!((Receptor::ROD.half_saturation(100.0) - 139.852).abs() < 1e-2);
+        assert!((Receptor::CONE_PRINTED.half_saturation(100.0) - 139.852).abs() < 1e-2);
         // 1^0.69 * 2.0 = 2.0 cd/m².
-        assert_eq!(Receptor::ROD.half_saturation(1.0), 2.0);
+        assert_eq!(Receptor::CONE.half_saturation(1.0), 2.0);
         // Display, Eq. 12 text: 40^0.69 * 5.83 = 74.3173 cd/m².
-        assert!((Receptor::CONE.half_saturation(40.0) - 74.3173).abs() < 1e-2);
+        assert!((Receptor::CONE_PRINTED.half_saturation(40.0) - 74.3173).abs() < 1e-2);
         for i_a in [1e-5f32, 0.37, 40.0, 3e4] {
             let (a, b) = (Receptor::CONE.half_saturation(i_a), Receptor::CONE.half_saturation_ln(i_a.ln()));
             assert!((a / b - 1.0).abs() < 1e-5, "{i_a}: {a} vs {b}");

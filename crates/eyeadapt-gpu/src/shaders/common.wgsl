@@ -70,10 +70,27 @@ fn adapted_at(ia_c: f32, ia_r: f32) -> vec3<f32> {
 // Eq. (12), (13) and the colour rule after them, in the closed form of docs/model.md §4:
 // RGB_out = RGB_in * mes * sigma_disp / sigma_cone + (1 - mes) * sigma_disp * Y' / sigma_rod, the rods' share drawn
 // in the rods' colour (grey; blue with --blue-shift, docs/model.md §12).
-fn display_pixel(rgb: vec3<f32>, y_rod: f32, sigma_cone: f32, sigma_rod: f32, mes: f32) -> vec3<f32> {
+// Then the display stage (docs/model.md §13, display::stage_gain): the paper's display of the pixel's own adaptation
+// luminance, its base, mapped around the frame's key towards the display's white; no stage where key_white is 0.
+fn display_pixel(
+    rgb: vec3<f32>,
+    y_rod: f32,
+    ia_c: f32,
+    ia_r: f32,
+    sigma_cone: f32,
+    sigma_rod: f32,
+    mes: f32,
+) -> vec3<f32> {
     let cone_gain = mes * (frame.sigma_disp * 1.0 / sigma_cone);
     let rod = (1.0 - mes) * (frame.sigma_disp * y_rod / sigma_rod);
-    return rgb * cone_gain + rod * vec3<f32>(frame.rod_r, frame.rod_g, frame.rod_b);
+    let shown = rgb * cone_gain + rod * vec3<f32>(frame.rod_r, frame.rod_g, frame.rod_b);
+    if frame.key_white == 0.0 {
+        return shown;
+    }
+    let base = mes * (frame.sigma_disp * ia_c / sigma_cone) + (1.0 - mes) * (frame.sigma_disp * ia_r / sigma_rod);
+    let r = base / frame.key_paper;
+    let v = frame.key_shown * r * r;
+    return shown * (frame.key_white * frame.key_shown * r / (frame.key_paper * (v + frame.key_white)));
 }
 
 // The highlight shoulder of docs/model.md §6 for v >= k: k + (1 - k) (1 - (v / k)^(-k / (1 - k))).

@@ -299,7 +299,7 @@ fn exact(
 fn respond(i: u32) -> vec3<f32> {
     let rgb = scene_rgb(i);
     let s = adapted_at(ia_cone[i], ia_rod[i]);
-    return display_pixel(rgb, scotopic(rgb), s.x, s.y, s.z);
+    return display_pixel(rgb, scotopic(rgb), ia_cone[i], ia_rod[i], s.x, s.y, s.z);
 }
 
 @compute @workgroup_size(WORKGROUP)

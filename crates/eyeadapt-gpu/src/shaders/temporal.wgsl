@@ -472,7 +472,7 @@ fn adapt(i: u32) -> vec3<f32> {
     let c = update(cone, goal.x, false, frame.cone_alpha, frame.cone_beta);
     let r = update(rod, goal.y, true, frame.rod_alpha, frame.rod_beta);
     store_courses(i, c.course, r.course);
-    return display_pixel(rgb, scotopic(rgb), c.sigma, r.sigma, goal.z);
+    return display_pixel(rgb, scotopic(rgb), ia_cone[i], ia_rod[i], c.sigma, r.sigma, goal.z);
 }
 
 @compute @workgroup_size(WORKGROUP)

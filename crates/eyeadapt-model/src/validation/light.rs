@@ -88,7 +88,7 @@ fn seen(
     increment: f32,
     t: f64,
 ) -> Result<bool, ModelError> {
-    let mut adapter = Adapter::new(*op, filter, course)?;
+    let mut adapter = Adapter::new(op.printed_chain(), filter, course)?;
     adapter.pre_adapt(PreAdaptation::Luminance(setup.dark), setup.dark_duration, 0.0)?;
     let shown = adapter.process(&setup.scene(level, increment), t)?;
     Ok(displayed_difference(&shown.display, op) >= setup.jnd)

@@ -12,6 +12,10 @@
 //! `L_da` by default, Weber's fraction at photopic levels). A contrast-ratio criterion cannot work: where target and
 //! background share the same `sigma_t`, their displayed ratio is constant in time (docs/time.md (Validation: dark
 //! adaptation)).
+//!
+//! The experiments run on the printed chain ([`StaticOperator::printed_chain`]: Eq. 12-13 without the display stage
+//! of docs/model.md §13), the chain whose time course they test; their thresholds are then those of the paper's
+//! model, whatever display stage the pictures use.
 
 pub mod light;
 pub mod phases;

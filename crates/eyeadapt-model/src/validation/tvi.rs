@@ -85,7 +85,7 @@ pub fn run(
         .iter()
         .map(|&target| {
             let scene = setup.scene(target);
-            let mut adapter = Adapter::new(*op, filter, course)?;
+            let mut adapter = Adapter::new(op.printed_chain(), filter, course)?;
             adapter.pre_adapt(PreAdaptation::Luminance(setup.white), setup.white_duration, 0.0)?;
             for &t in &times {
                 let shown = adapter.process(&scene, t)?;
