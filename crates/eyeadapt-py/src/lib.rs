@@ -149,6 +149,7 @@ fn model_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("display_peak", number(display.peak))?;
     d.set_item("highlights", name(m.highlights.to_possible_value()))?;
     d.set_item("knee", number(m.knee))?;
+    d.set_item("display", name(m.display.to_possible_value()))?;
     d.set_item("filter", name(m.filter.to_possible_value()))?;
     d.set_item("fov", number(m.fov))?;
     d.set_item("acuity", m.acuity)?;

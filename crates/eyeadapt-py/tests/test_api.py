@@ -83,6 +83,21 @@ def test_glare_blue_shift_and_human_reach_the_model_as_the_cli_gives_them(run_cl
         eyeadapt.tonemap(scene, glare=True, glare_age=130)
 
 
+def test_display_stage_is_the_cli_one(data, run_cli, tmp_path):
+    src = data / STILLS[1]
+    image = eyeadapt.read(src)
+    scene = image.rgb * image.scale
+    assert eyeadapt._eyeadapt.MODEL_DEFAULTS["display"] == "adapted"
+    for stage in ["adapted", "paper"]:
+        out = tmp_path / f"{stage}.png"
+        run_cli("map", src, "-o", out, "--display", stage)
+        np.testing.assert_array_equal(eyeadapt.to_sdr(eyeadapt.tonemap(scene, display=stage)), png_codes(out))
+    paper, adapted = (eyeadapt.tonemap(scene, display=s) for s in ["paper", "adapted"])
+    assert not np.array_equal(paper, adapted)
+    with pytest.raises(ValueError):
+        eyeadapt.tonemap(scene, display="milky")
+
+
 def test_sixteen_bit_codes_are_the_cli_16_bit_png(data, run_cli, tmp_path):
     src = data / STILLS[1]
     out = tmp_path / "cli16.png"

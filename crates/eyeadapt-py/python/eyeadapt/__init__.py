@@ -101,6 +101,7 @@ def tonemap(
     sigma_g: float = _DEFAULT["sigma_g"],
     display_adaptation: Optional[float] = None,
     display_peak: Optional[float] = None,
+    display: str = _DEFAULT["display"],
     filter: str = _DEFAULT["filter"],
     hdr: Optional[str] = None,
     fov: float = _DEFAULT["fov"],
@@ -119,7 +120,8 @@ def tonemap(
     The static model (Eq. 1-13): local adaptation from the bilateral filter (``sigma_s`` a fraction of the larger
     side, or ``sigma_s_px`` pixels; ``sigma_g`` relative to the centre), cones and rods, the mesopic blend and the
     display's inverse response for a viewer adapted to ``display_adaptation`` cd/m² on a display of ``display_peak``
-    cd/m² (default 40 and 100: an SDR display). ``hdr="pq"`` or ``"hlg"`` makes it an HDR display, as ``--hdr`` does:
+    cd/m² (default 40 and 100: an SDR display), then the display stage, ``--display``'s: ``"adapted"`` (the
+    display's viewer adapted to the picture, docs/model.md §13) or ``"paper"`` (Eq. 12-13 alone). ``hdr="pq"`` or ``"hlg"`` makes it an HDR display, as ``--hdr`` does:
     default peak 1000 and viewer at 80 cd/m²; the result is still working-space (Rec. 709) display luminance, not
     limited to the peak, and ``to_hdr`` turns it into the BT.2020 PQ or HLG codes within the peak
     (``map_file(..., hdr="pq")`` writes the file). ``filter`` is ``"fast"`` (the bilateral grid) or
@@ -149,6 +151,7 @@ def tonemap(
         sigma_g=sigma_g,
         display_adaptation=display_adaptation,
         display_peak=display_peak,
+        display=display,
         filter=filter,
         hdr=hdr,
         fov=fov,
