@@ -15,7 +15,9 @@ fn no_dark_speck_in_the_glow_of_the_brightest_source() {
     assert!(z.negative > 0 && z.repaired.filled > 0, "the file has negative pixels that need filling: {z:?}");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("uffizi.exr");
-    let o = common::run(&["map", input.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    // The printed chain: the repair before the model is what this checks, and the display stage would square the
+    // base's steep fall around the source (docs/model.md §13).
+    let o = common::run(&["map", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--display", "paper"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
     let display = eyeadapt_io::read(&out, &Default::default()).unwrap().frame;
     let w = display.width();

@@ -114,7 +114,7 @@ mod tests {
     fn the_wgsl_blocks_have_the_rust_structs_fields_in_order() {
         let params = Params::wgsl();
         assert!(params.starts_with("struct Params {\n    width: u32,\n    height: u32,\n"), "{params}");
-        assert!(params.ends_with("    since: f32,\n}\n"), "{params}");
+        assert!(params.ends_with("    key_white: f32,\n    pad1: u32,\n}\n"), "{params}");
         assert_eq!(params.matches(": ").count() * 4, std::mem::size_of::<Params>());
         let grid = GridParams::wgsl();
         assert!(grid.starts_with("struct Grid {\n    gw: u32,\n"), "{grid}");

@@ -36,9 +36,9 @@ fn stages(c: &mut Criterion) {
     let (photopic, _) = local::luminance_planes(&s);
     let kernel = op.kernel(w, h);
     g.bench_function("filter_fast/1024x1024", |b| b.iter(|| BilateralGrid::default().filter(&photopic, &kernel)));
-    let mapped = op.map(&s, &BilateralGrid::default()).unwrap();
+    let (mapped, key) = (op.map(&s, &BilateralGrid::default()).unwrap(), op.picture_key(&s));
     g.bench_function("response/1024x1024", |b| {
-        b.iter_batched_ref(|| s.clone(), |f| op.respond_in_place(f, &mapped.adaptation), BatchSize::LargeInput)
+        b.iter_batched_ref(|| s.clone(), |f| op.respond_in_place(f, &mapped.adaptation, &key), BatchSize::LargeInput)
     });
     g.bench_function("display_sdr/1024x1024", |b| {
         b.iter_batched(|| mapped.display.clone(), |f| op.display.frame_to_sdr(f), BatchSize::LargeInput)

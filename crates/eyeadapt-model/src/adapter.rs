@@ -347,6 +347,9 @@ impl<'f> Adapter<'f> {
         if !t.is_finite() {
             return Err(ModelError::InvalidParameter { name: "frame time", value: t as f32, why: "must be finite" });
         }
+        // The display stage's key is the scene's, before any veil (docs/model.md §13): an eye not yet adapted sees
+        // the picture darker or brighter than the settled one, as in the paper's chain.
+        let key = self.operator.picture_key(&scene);
         // With glare on, the veil the display cannot show is added: it adapts the eye and is seen. The display's gain
         // is the eye's as the frame arrives (Eq. 4 at its current sigma_cone), before the frame moves it.
         if self.operator.glare.is_some() {
@@ -374,9 +377,6 @@ impl<'f> Adapter<'f> {
         };
         let (op, course) = (self.operator, self.course);
         let (sigma_disp, rod_rgb) = (op.display.sigma(), op.rod_colour());
-        // The display stage's key is the scene's, shown to an eye adapted to it (docs/model.md §13): an eye not yet
-        // adapted sees the picture darker or brighter than that, as in the paper's chain.
-        let key = op.picture_key(&scene);
         let (cone, rod) = (maps.cone.values(), maps.rod.values());
         let mut display = scene;
         // Each pixel's targets (Eq. 4, 11) are computed a row at a time ([`row_targets`]), not stored for the frame:

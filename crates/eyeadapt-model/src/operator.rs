@@ -127,6 +127,9 @@ impl StaticOperator {
     /// (and, in a fresh process, one frame less of page faults).
     pub fn map_owned(&self, mut scene: Frame, filter: &dyn AdaptationFilter) -> Result<Mapped, ModelError> {
         self.validate()?;
+        // The display stage's key is the scene's, before the veil: the veil is light the display cannot show, not a
+        // change of the scene's level (docs/model.md §13).
+        let key = self.picture_key(&scene);
         // The display's gain follows the eye's adaptation to the scene as it is; the veil then adapts the eye.
         self.veil_adapted_in_place(&mut scene);
         let (photopic, scotopic) = local::luminance_planes(&scene);
@@ -134,7 +137,7 @@ impl StaticOperator {
         let adaptation = local::adaptation_maps(&photopic, &scotopic, &kernel, filter);
         drop((photopic, scotopic));
         let mut display = scene;
-        self.respond_in_place(&mut display, &adaptation);
+        self.respond_in_place(&mut display, &adaptation, &key);
         self.resolve_in_place(&mut display, &adaptation.cone);
         Ok(Mapped { display, adaptation })
     }
@@ -264,10 +267,10 @@ impl StaticOperator {
         self.display.key(paper)
     }
 
-    /// Eq. (4), (5), (11), (12), (13) and the display stage for every pixel, given the adaptation maps: the scene
-    /// (cd/m²) becomes display luminance (cd/m²) in place.
-    pub fn respond_in_place(&self, frame: &mut Frame, adaptation: &AdaptationMaps) {
-        let key = self.picture_key(frame);
+    /// Eq. (4), (5), (11), (12), (13) and the display stage for every pixel, given the adaptation maps and the
+    /// scene's key ([`StaticOperator::picture_key`]): the scene (cd/m²) becomes display luminance (cd/m²) in place.
+    pub fn respond_in_place(&self, frame: &mut Frame, adaptation: &AdaptationMaps, key: &display::PictureKey) {
+        let key = *key;
         let (sigma_disp, rod_rgb) = (self.display.sigma(), self.rod_colour());
         let (cone, rod) = (adaptation.cone.values(), adaptation.rod.values());
         let (w, op) = (frame.width(), *self);
