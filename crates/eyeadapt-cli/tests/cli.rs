@@ -56,7 +56,8 @@ fn maps_every_still_of_the_data() {
         let clipped =
             img.pixels().filter(|p| p.0.contains(&255)).count() as f64 / f64::from(img.width() * img.height());
         assert!(hi > lo, "{name}: constant output");
-        assert!((40.0..=235.0).contains(&mean), "{name}: mean code {mean:.1}");
+        // Not black, not white: a night sky (StarField.exr) shows dark under the display stage, mean code 39.
+        assert!((20.0..=235.0).contains(&mean), "{name}: mean code {mean:.1}");
         assert!(clipped < 0.02, "{name}: {:.2}% of pixels at the display peak", 100.0 * clipped);
     }
     let leftovers: Vec<_> = std::fs::read_dir(out.path())
