@@ -11,7 +11,7 @@ const $ = (id) => document.getElementById(id);
 // Defaults of the command line (eyeadapt map --help): the page sends an option only when it differs. Those of the
 // human-vision fields are the server's, written into the page's fields as it serves it.
 const DEFAULTS = {
-  displayAdaptation: 40, highlights: 'shoulder', filter: 'fast', timeCourse: 'paper',
+  displayAdaptation: 40, highlights: 'shoulder', stage: 'adapted', filter: 'fast', timeCourse: 'paper',
   fov: Number($('fov').defaultValue), glareAge: Number($('glare-age').defaultValue),
   glarePigment: Number($('glare-pigment').defaultValue),
 };
@@ -24,6 +24,7 @@ const state = {
   sceneLuminance: null, // null: the file's own calibration (no --scene-luminance)
   displayAdaptation: null, // null: the default
   highlights: DEFAULTS.highlights,
+  stage: DEFAULTS.stage,
   filter: DEFAULTS.filter,
   time: false,
   t: 60,
@@ -66,6 +67,7 @@ function options() {
   if (state.sceneLuminance !== null) q.set('scene_luminance', String(state.sceneLuminance));
   if (state.displayAdaptation !== null) q.set('display_adaptation', String(state.displayAdaptation));
   if (state.highlights !== DEFAULTS.highlights) q.set('highlights', state.highlights);
+  if (state.stage !== DEFAULTS.stage) q.set('display', state.stage);
   if (state.filter !== DEFAULTS.filter) q.set('filter', state.filter);
   // The switches as `acuity=true` (`acuity` alone is the same); the field of view matters to acuity and glare only,
   // the eye's age and pigmentation to glare only (the command line refuses them without it).
@@ -207,7 +209,7 @@ async function updateExposure() {
   if (state.compare === 'model') return;
   const href = withOptions('/api/exposure', { stops: String(state.stops) });
   // The model's options do not change the exposure: the same file and stops are the same picture.
-  const model = ['scene_luminance', 'display_adaptation', 'highlights', 'filter', 'acuity', 'glare', 'blue_shift',
+  const model = ['scene_luminance', 'display_adaptation', 'highlights', 'display', 'filter', 'acuity', 'glare', 'blue_shift',
     'fov', 'glare_age', 'glare_pigment', 't', 'before', 'time_course'];
   const key = href.replace(new RegExp(`&(${model.join('|')})=[^&]*`, 'g'), '');
   if (key === exposureKey) return;
@@ -292,6 +294,7 @@ function syncAll() {
   syncTime();
   syncBefore();
   $('highlights').value = state.highlights;
+  $('stage').value = state.stage;
   $('filter').value = state.filter;
   $('time-on').checked = state.time;
   $('time-controls').disabled = !state.time;
@@ -324,6 +327,7 @@ function selectFile(i) {
 
 $('scene-own').addEventListener('click', () => { state.sceneLuminance = null; changed(); });
 $('highlights').addEventListener('change', (e) => { state.highlights = e.target.value; changed(); });
+$('stage').addEventListener('change', (e) => { state.stage = e.target.value; changed(); });
 $('filter').addEventListener('change', (e) => { state.filter = e.target.value; changed(); });
 $('time-on').addEventListener('change', (e) => { state.time = e.target.checked; changed(); });
 $('time-course').addEventListener('change', (e) => { state.timeCourse = e.target.value; changed(); });
@@ -349,6 +353,7 @@ for (const r of document.querySelectorAll('input[name=compare]')) {
 $('reset').addEventListener('click', reset);
 function reset() {
   Object.assign(state, { sceneLuminance: null, displayAdaptation: null, highlights: DEFAULTS.highlights,
+    stage: DEFAULTS.stage,
     filter: DEFAULTS.filter, time: false, t: 60, before: 1000, timeCourse: DEFAULTS.timeCourse, ...HUMAN, stops: 0 });
   exposureKey = '';
   changed();
@@ -408,6 +413,7 @@ window.addEventListener('keydown', (e) => {
     c: () => { state.timeCourse = state.timeCourse === 'paper' ? 'fitted' : 'paper'; changed(); },
     e: () => { state.filter = state.filter === 'fast' ? 'exact' : 'fast'; changed(); },
     h: () => { state.highlights = state.highlights === 'shoulder' ? 'clip' : 'shoulder'; changed(); },
+    m: () => { state.stage = state.stage === 'adapted' ? 'paper' : 'adapted'; changed(); },
     a: () => { state.acuity = !state.acuity; changed(); },
     g: () => { state.glare = !state.glare; changed(); },
     b: () => { state.blueShift = !state.blueShift; changed(); },
