@@ -155,7 +155,7 @@ pub struct SequenceArgs {
     #[arg(long, value_name = "FILE|CD_M2", value_parser = before, allow_negative_numbers = true)]
     pub start_adapted_to: Option<Before>,
     /// How long the eye had been adapted to --start-adapted-to (sets the energy E of Eq. 16).
-    #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "5m")]
+    #[arg(long, value_name = "DURATION", value_parser = duration, allow_hyphen_values = true, default_value = "5m")]
     pub pre_adaptation_time: f64,
     /// Time course of adaptation.
     #[arg(long, value_enum, default_value_t = TimeCourseArg::Paper)]
@@ -197,7 +197,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE|CD_M2", value_parser = before, allow_negative_numbers = true)]
     pub before: Before,
     /// How long the eye saw it.
-    #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "5m")]
+    #[arg(long, value_name = "DURATION", value_parser = duration, allow_hyphen_values = true, default_value = "5m")]
     pub before_duration: f64,
     /// The scene after the change; --scale / --scene-luminance calibrate it (the --before file keeps its own).
     #[arg(long, value_name = "FILE")]
@@ -212,7 +212,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "NAME")]
     pub layer: Option<String>,
     /// Times after the change to render.
-    #[arg(long, value_name = "LIST", value_parser = times, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
+    #[arg(long, value_name = "LIST", value_parser = times, allow_hyphen_values = true, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
     pub at: Times,
     /// Folder for the frames (created if missing), named in time order: 00_1s.png, 01_3s.png, ...
     #[arg(short, long, value_name = "DIR")]
@@ -227,7 +227,7 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value_t = EncoderArg::Auto)]
     pub encoder: EncoderArg,
     /// Length of the time-lapse, scene time.
-    #[arg(long, value_name = "DURATION", value_parser = duration, default_value = "40m")]
+    #[arg(long, value_name = "DURATION", value_parser = duration, allow_hyphen_values = true, default_value = "40m")]
     pub duration: f64,
     /// Scene seconds per video second.
     #[arg(long, value_parser = positive, allow_negative_numbers = true, default_value = "60")]

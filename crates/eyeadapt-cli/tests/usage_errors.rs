@@ -37,6 +37,18 @@ fn bad_values_are_usage_errors_with_the_checks_message() {
     assert_usage(&["info", e, "--scale", "-2"], "scale = -2");
     assert_usage(&["simulate", "--before", "1000", "--scene", e, "--scale", "0", "-o", "OUT/s"], "scale = 0");
     assert_usage(&["sequence", e, "-o", "OUT/f.%04d.png", "--scene-luminance", "0"], "scene luminance = 0");
+    // A negative duration reaches the duration's own check, not clap's "unexpected argument '-5'".
+    let simulate = |flag: &str, value: &str| {
+        let args = ["simulate", "--before", "1000", "--scene", e, flag, value, "-o", "OUT/s"];
+        assert_usage(&args, &format!("'{value}': a duration must be >= 0"));
+    };
+    simulate("--at", "-5s");
+    simulate("--before-duration", "-1m");
+    simulate("--duration", "-40m");
+    assert_usage(
+        &["sequence", e, "-o", "OUT/f.%04d.png", "--pre-adaptation-time", "-2s"],
+        "'-2s': a duration must be >= 0",
+    );
 }
 
 #[test]

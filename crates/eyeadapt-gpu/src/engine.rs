@@ -178,7 +178,7 @@ impl Engine {
         self.frame_buffers(w, h)?;
         // The display stage's key is the scene's (docs/model.md §13), computed here, where the scene is.
         let key = self.op.picture_key(scene);
-        let params = Params { key_paper: key.paper, key_shown: key.shown, key_white: key.white, ..*params };
+        let params = Params { key_paper: key.paper, key_gain: key.gain, key_white: key.white, ..*params };
         let f = self.frame.as_ref().expect("made above");
         let q = &self.gpu.queue;
         q.write_buffer(&f.params, 0, bytemuck::bytes_of(&params));

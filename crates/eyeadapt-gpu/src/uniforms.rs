@@ -67,7 +67,7 @@ uniform_block! {
         since: f32,
         /// The display stage's key for the frame ([`eyeadapt_model::display::PictureKey`]; `key_white` 0: none).
         key_paper: f32,
-        key_shown: f32,
+        key_gain: f32,
         key_white: f32,
         /// Padding to the 16-byte multiple of a uniform block.
         pad1: u32,

@@ -400,7 +400,7 @@ impl<'f> Adapter<'f> {
                     let y_rod = colour::scotopic(*p);
                     let shown = display_pixel_tinted(*p, y_rod, sigma_cone, sigma_rod, target[2], sigma_disp, rod_rgb);
                     let base = paper_base(ia_cone, ia_rod, sigma_cone, sigma_rod, target[2], sigma_disp);
-                    let gain = stage_gain(base, &key);
+                    let gain = stage_gain(base, colour::photopic(shown), &key);
                     *p = shown.map(|v| v * gain);
                 }
             },

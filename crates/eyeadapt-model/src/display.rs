@@ -48,26 +48,28 @@ pub enum Highlights {
     Clip,
 }
 
-/// Where the display stage puts the base of the picture: the display viewer's adaptation to the picture, as a
-/// power of the base relative to the key (docs/model.md §13): `1 / (1 - alpha w)` for a viewer whose adaptation
-/// follows the displayed picture locally with weight `w`; 2 is `w = 0.72`.
-pub const STAGE_GAMMA: f32 = 2.0;
+/// The display stage's expansion of the base around the key: `(base / key)^STAGE_GAMMA` (docs/model.md §13). For a
+/// viewer of the display whose adaptation follows the displayed picture locally with weight `w`, response matching
+/// (Eq. 12-13) gives `1 / (1 - alpha w)`; 3 is `w = 0.97`, chosen by measurement among 2, 2.5 and 3
+/// (bench/RESULTS.md, "Pictures").
+pub const STAGE_GAMMA: f32 = 3.0;
 
-/// The display stage's white of the base, as a fraction of the peak: the base approaches it (a Michaelis-Menten
-/// saturation), leaving the rest of the range to local detail and the shoulder (docs/model.md §13).
-pub const STAGE_WHITE: f32 = 0.8;
+/// The display stage's semi-saturation, as a fraction of the peak: display luminance `X` becomes
+/// `X W / (X + W)` (a Michaelis-Menten saturation, the display viewer's response limited by the display's range):
+/// it approaches the peak and never reaches it (docs/model.md §13).
+pub const STAGE_WHITE: f32 = 1.0;
 
-/// The display stage's gain on the key: a scene whose key the paper shows at `L_da` shows it at half of that
-/// before the saturation, `0.5 * 40 * 80 / (20 + 80) = 16` cd/m² on the default SDR display, the display's middle
-/// grey (CIECAM02's background of 20% of the white, less the saturation; docs/model.md §13).
-pub const STAGE_KEY_GAIN: f32 = 0.5;
+/// The display stage's gain on the key before the saturation: a uniform field at `L_da` = 40 cd/m² shows at
+/// `0.6 * 40 * 100 / (24 + 100) = 19.4` cd/m², about the display's middle grey (CIECAM02's background of 20% of the
+/// white; docs/model.md §13).
+pub const STAGE_KEY_GAIN: f32 = 0.6;
 
 /// What follows Eq. (12)-(13) (docs/model.md §13).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[non_exhaustive]
 pub enum Stage {
-    /// The viewer of the display adapted to the picture: the base of the picture around its key expanded as a
-    /// partly local adaptation of that viewer implies, saturating towards the display's white
+    /// The viewer of the display adapted to the picture: the base of the picture around the scene's key expanded
+    /// as a nearly local adaptation of that viewer implies, then saturating towards the display's peak
     /// ([`stage_gain`]); betas 2.0 for cones and 5.83 for rods.
     #[default]
     Adapted,
@@ -90,36 +92,36 @@ impl Stage {
 pub struct PictureKey {
     /// The paper's display luminance (Eq. 12-13) of a uniform field at the scene's key, cd/m².
     pub paper: f32,
-    /// What the stage makes of it before the saturation, `STAGE_KEY_GAIN * paper`, cd/m².
-    pub shown: f32,
-    /// The white the base saturates towards, `STAGE_WHITE * peak`, cd/m²; 0 for [`Stage::Paper`] (no stage).
+    /// The gain on the key before the saturation ([`STAGE_KEY_GAIN`]).
+    pub gain: f32,
+    /// The semi-saturation `W`, `STAGE_WHITE * peak`, cd/m²; 0 for [`Stage::Paper`] (no stage).
     pub white: f32,
 }
 
 impl PictureKey {
     /// The key of the printed chain: no stage, every gain 1.
-    pub const PAPER: Self = Self { paper: 1.0, shown: 1.0, white: 0.0 };
+    pub const PAPER: Self = Self { paper: 1.0, gain: 1.0, white: 0.0 };
 }
 
 /// The display stage at one pixel (docs/model.md §13): the factor by which the pixel's display luminance (Eq. 12-13)
 /// is multiplied, given `base`, the paper's display luminance of the pixel's own adaptation luminance (the same chain
-/// with `Y = I_A`, [`paper_base`]). With `r = base / key.paper`,
+/// with `Y = I_A`, [`paper_base`]), and `y`, the pixel's own (photopic) display luminance. With `r = base / key.paper`,
 ///
 /// ```text
-/// v = key.shown * r^STAGE_GAMMA,        B = white * v / (v + white),        gain = B / base
+/// e = key.gain * r^(STAGE_GAMMA - 1),        X = e * y,        gain = e * W / (X + W)
 /// ```
 ///
-/// so the local detail `Y / I_A` the model gives is kept, the base is expanded around the key (dark regions dark), and
-/// it approaches the display's white without reaching it. 1 exactly without a stage (`white` 0).
+/// so the base becomes `key.gain * key.paper * r^STAGE_GAMMA` (expanded around the key: dark regions dark), the local
+/// detail `Y / I_A` the model gives rides on it unchanged, and the result saturates towards `W` without reaching it;
+/// the factor is one per pixel, so hue is kept. 1 exactly without a stage (`white` 0).
 #[inline]
-pub fn stage_gain(base: f32, key: &PictureKey) -> f32 {
+pub fn stage_gain(base: f32, y: f32, key: &PictureKey) -> f32 {
     if key.white == 0.0 {
         return 1.0;
     }
     let r = base / key.paper;
-    let v = key.shown * r * r; // STAGE_GAMMA = 2
-                               // B / base = white * shown * r / (paper * (v + white)): no division by a base that may be tiny.
-    key.white * key.shown * r / (key.paper * (v + key.white))
+    let e = key.gain * r * r; // STAGE_GAMMA - 1 = 2
+    e * key.white / (e * y.max(0.0) + key.white)
 }
 
 /// The paper's display luminance (Eq. 12-13, closed form) of a pixel whose luminance equals its adaptation
@@ -193,7 +195,7 @@ impl Display {
             Stage::Paper => PictureKey::PAPER,
             Stage::Adapted => {
                 let paper = paper.max(f32::MIN_POSITIVE);
-                PictureKey { paper, shown: STAGE_KEY_GAIN * paper, white: STAGE_WHITE * self.peak }
+                PictureKey { paper, gain: STAGE_KEY_GAIN, white: STAGE_WHITE * self.peak }
             }
         }
     }
@@ -439,18 +441,21 @@ mod tests {
 
     #[test]
     fn stage_gain_by_hand() {
-        // Key shown by the paper at 40 cd/m², white 80: a pixel whose base is the key's, r = 1, v = 20,
-        // B = 80 * 20 / 100 = 16, gain 0.4; a base of 4 (r = 0.1), v = 0.2, B = 80 * 0.2 / 80.2 = 0.19950, gain
-        // 0.049875; a base of 400 (r = 10), v = 2000, B = 80 * 2000 / 2080 = 76.923, gain 0.19231.
+        // Key shown by the paper at 40 cd/m², gain 0.6, W = 100. A pixel at the key (base 40, y 40): r = 1, e = 0.6,
+        // gain 0.6 * 100 / (24 + 100) = 0.483871. Base 4 (r = 0.1), y 4: e = 0.006, 0.6 / 100.024 = 0.0059986.
+        // Base 400 (r = 10), y 400: e = 60, 6000 / 24100 = 0.248963. Base 40 with detail, y 80: 60 / 148 = 0.405405.
         let key = Display::default().key(40.0);
-        assert_eq!((key.paper, key.shown, key.white), (40.0, 20.0, 80.0));
-        for (base, gain) in [(40.0, 0.4), (4.0, 0.049_875), (400.0, 0.192_31)] {
-            assert!((stage_gain(base, &key) / gain - 1.0).abs() < 1e-4, "{base}: {}", stage_gain(base, &key));
+        assert_eq!((key.paper, key.gain, key.white), (40.0, 0.6, 100.0));
+        for (base, y, gain) in
+            [(40.0, 40.0, 0.483_871), (4.0, 4.0, 0.005_998_6), (400.0, 400.0, 0.248_963), (40.0, 80.0, 0.405_405)]
+        {
+            let g = stage_gain(base, y, &key);
+            assert!((g / gain - 1.0).abs() < 1e-4, "{base}, {y}: {g}");
         }
         // The printed chain has no stage: every gain is 1 exactly.
         let paper = Display { stage: Stage::Paper, ..Display::default() }.key(40.0);
         assert_eq!(paper, PictureKey::PAPER);
-        assert!([1e-9, 0.3, 40.0, 1e9].iter().all(|&b| stage_gain(b, &paper) == 1.0));
+        assert!([1e-9, 0.3, 40.0, 1e9].iter().all(|&b| stage_gain(b, b, &paper) == 1.0));
     }
 
     #[test]

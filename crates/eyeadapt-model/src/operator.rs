@@ -290,7 +290,7 @@ impl StaticOperator {
                     rod_rgb,
                 );
                 let base = display::paper_base(ia_cone, ia_rod, sigma_cone, sigma_rod, mes, sigma_disp);
-                let gain = display::stage_gain(base, &key);
+                let gain = display::stage_gain(base, colour::photopic(shown), &key);
                 *p = shown.map(|c| c * gain);
             }
         });
@@ -307,11 +307,11 @@ mod tests {
         // A uniform grey of 400 cd/m²: I_A = 400 (the filter of a constant is that constant), mes = 1. The printed
         // chain (--display paper, betas 5.83 / 2.0): sigma_cone = 400^0.69 * 5.83 = 363.994, sigma_disp = 74.317,
         // Y_out = 74.317 * 400 / 363.994 = 81.670. The display stage: its base is that 81.670, and so is the key's
-        // (the scene is its own key), r = 1, v = 0.5 * 81.670 = 40.835, B = 80 * 40.835 / 120.835 = 27.035.
+        // (the scene is its own key), r = 1, 0.6 * 81.670 = 49.002, and 100 * 49.002 / 149.002 = 32.887.
         let scene = Frame::filled(16, 12, [400.0; 3]).unwrap();
         let paper = StaticOperator::for_display(Display { stage: display::Stage::Paper, ..Display::default() });
         for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::forced()] {
-            for (op, expected) in [(paper, 81.670), (StaticOperator::default(), 27.035)] {
+            for (op, expected) in [(paper, 81.670), (StaticOperator::default(), 32.887)] {
                 let m = op.map(&scene, filter).unwrap();
                 for p in m.display.pixels() {
                     assert!((p[1] - expected).abs() < 0.01, "{}: {p:?} vs {expected}", filter.name());
@@ -348,9 +348,8 @@ mod tests {
 
     #[test]
     fn the_display_stage_keeps_local_detail_and_darkens_the_dark_region() {
-        // Two halves, 1 and 1000 cd/m², each with a 10% texture. The stage multiplies each pixel by its base's
-        // gain: the texture's relative contrast within each half is the printed chain's, and the dark half shows
-        // darker against the bright one than in the printed chain.
+        // Two halves, 1 and 1000 cd/m², each with a 10% texture. The dark half shows darker against the bright one
+        // than in the printed chain, with its texture as the printed chain gives it.
         let (w, h) = (64, 16);
         let pixels = (0..w * h)
             .map(|i| {
@@ -366,12 +365,12 @@ mod tests {
         };
         let (a, p) = (y(&StaticOperator::default()), y(&paper));
         let at = |v: &[f32], x: usize, y: usize| v[y * w + x];
-        for (x0, y0) in [(8, 8), (48, 8)] {
-            let (ra, rp) = (at(&a, x0 + 1, y0) / at(&a, x0, y0), at(&p, x0 + 1, y0) / at(&p, x0, y0));
-            // Y / I_A is kept exactly; I_A itself follows part of a 10% texture (the range kernel's sigma_g is 15%),
-            // and that part is base, which the stage expands: within 2% here.
-            assert!((ra / rp - 1.0).abs() < 2e-2, "detail at {x0}: {ra} vs {rp}");
-        }
+        let ratio = |v: &[f32], x0: usize| at(v, x0 + 1, 8) / at(v, x0, 8);
+        // The dark half, far below the saturation: Y / I_A is kept exactly; I_A itself follows part of a 10% texture
+        // (the range kernel's sigma_g is 15%), and that part is base, which the stage expands: within 3% here.
+        assert!((ratio(&a, 8) / ratio(&p, 8) - 1.0).abs() < 3e-2, "dark: {} vs {}", ratio(&a, 8), ratio(&p, 8));
+        // The bright half, near the display's peak: the saturation X W / (X + W) presses the texture, in order.
+        assert!(ratio(&a, 48) > 1.0 && ratio(&a, 48) < ratio(&p, 48), "bright: {} vs {}", ratio(&a, 48), ratio(&p, 48));
         let contrast = |v: &[f32]| at(v, 48, 8) / at(v, 8, 8);
         assert!(contrast(&a) > 3.0 * contrast(&p), "{} vs {}", contrast(&a), contrast(&p));
     }

@@ -71,7 +71,8 @@ fn adapted_at(ia_c: f32, ia_r: f32) -> vec3<f32> {
 // RGB_out = RGB_in * mes * sigma_disp / sigma_cone + (1 - mes) * sigma_disp * Y' / sigma_rod, the rods' share drawn
 // in the rods' colour (grey; blue with --blue-shift, docs/model.md §12).
 // Then the display stage (docs/model.md §13, display::stage_gain): the paper's display of the pixel's own adaptation
-// luminance, its base, mapped around the frame's key towards the display's white; no stage where key_white is 0.
+// luminance, its base, expanded around the frame's key, then saturating towards the display's peak; no stage where
+// key_white is 0.
 fn display_pixel(
     rgb: vec3<f32>,
     y_rod: f32,
@@ -89,8 +90,8 @@ fn display_pixel(
     }
     let base = mes * (frame.sigma_disp * ia_c / sigma_cone) + (1.0 - mes) * (frame.sigma_disp * ia_r / sigma_rod);
     let r = base / frame.key_paper;
-    let v = frame.key_shown * r * r;
-    return shown * (frame.key_white * frame.key_shown * r / (frame.key_paper * (v + frame.key_white)));
+    let e = frame.key_gain * r * r;
+    return shown * (e * frame.key_white / (e * max(dot(PHOTOPIC_FROM_WORKING, shown), 0.0) + frame.key_white));
 }
 
 // The highlight shoulder of docs/model.md §6 for v >= k: k + (1 - k) (1 - (v / k)^(-k / (1 - k))).
