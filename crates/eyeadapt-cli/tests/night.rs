@@ -154,7 +154,7 @@ fn greys(path: &Path) -> Vec<f64> {
 fn glare_brightens_the_dark_surround_of_a_bright_window() {
     // desk.exr at a log-average of 0.5 cd/m²: its stained-glass window, up to 320 cd/m², is far brighter than the
     // dark carved desk below it. The display shows the window compressed, so its veil appears: the darkest tenth of
-    // the picture brightens, the window itself (the brightest tenth) much less.
+    // the picture brightens by half or more, the window itself (the brightest tenth) by under 5%.
     let dir = tempfile::tempdir().unwrap();
     let (plain, veiled) = (dir.path().join("plain.png"), dir.path().join("glare.png"));
     map(&plain, &["--scene-luminance", "0.5"]);
@@ -163,10 +163,24 @@ fn glare_brightens_the_dark_surround_of_a_bright_window() {
     let mut order: Vec<usize> = (0..a.len()).collect();
     order.sort_by(|&i, &j| a[i].total_cmp(&a[j]));
     let tenth = a.len() / 10;
-    let rise = |idx: &[usize]| idx.iter().map(|&i| b[i] - a[i]).sum::<f64>() / idx.len() as f64;
+    // Display light, not codes: under the display stage the darkest tenth sits near black, where a code step is a
+    // large share of the light, so the rise is measured as a ratio of the mean linear light (sRGB decoded).
+    let light = |v: f64| {
+        let c = v / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let rise = |idx: &[usize]| {
+        let (before, after): (f64, f64) =
+            idx.iter().map(|&i| (light(a[i]), light(b[i]))).fold((0.0, 0.0), |s, v| (s.0 + v.0, s.1 + v.1));
+        after / before
+    };
     let (dark, bright) = (rise(&order[..tenth]), rise(&order[a.len() - tenth..]));
-    assert!(dark > 5.0, "the darkest tenth rose by {dark} codes");
-    assert!(bright.abs() < 0.5 * dark, "the window changed by {bright} codes, the dark by {dark}");
+    assert!(dark > 1.5, "the darkest tenth's light rose {dark} times");
+    assert!((bright - 1.0).abs() < 0.05, "the window's light changed {bright} times, the dark's {dark}");
 }
 
 #[test]
