@@ -175,11 +175,13 @@ fn pq_and_hlg_out_then_in_are_the_identity_within_quantization() {
     use eyeadapt_model::calibration::CalibrationSource;
     let dir = tempfile::tempdir().unwrap();
     let exr_path = dir.path().join("hdr.exr");
-    map(&exr_path, &["--hdr", "pq"]);
+    // The printed chain: the display stage sends the window's saturated colours close to the peak, beyond the
+    // volume HLG's reference display can hold (docs/model.md §9), and this checks the transfers, not the stage.
+    map(&exr_path, &["--hdr", "pq", "--display", "paper"]);
     let (exr, _) = read_cd_m2(&exr_path);
     for transfer in ["pq", "hlg"] {
         let png_path = dir.path().join(format!("{transfer}.png"));
-        map(&png_path, &["--hdr", transfer]);
+        map(&png_path, &["--hdr", transfer, "--display", "paper"]);
         let (png, source) = read_cd_m2(&png_path);
         assert_eq!(source, CalibrationSource::TransferFunction, "{transfer}: calibration from the file");
         // Per pixel and channel, in the working space: a 16-bit code (under 0.03%) and a half float (0.05%) of each

@@ -12,7 +12,7 @@
 //! timestamps, not their count: with the scene constant between frames, the frame at `t` does not depend on how many
 //! frames came before it.
 
-use crate::display::{display_pixel_tinted, paper_base, stage_gain};
+use crate::display::{display_pixel_tinted, paper_base, stage_gain, PictureKey};
 use crate::filter::AdaptationFilter;
 use crate::frame::{Frame, Plane};
 use crate::local::{self, AdaptationMaps};
@@ -256,7 +256,8 @@ impl<'f> Adapter<'f> {
                 // The eye saw the scene before through its own scatter, as every frame after, fully adapted to it.
                 let veiled = self.operator.glare.map(|_| {
                     let mut veiled = scene.clone();
-                    self.operator.veil_adapted_in_place(&mut veiled);
+                    let key = self.operator.picture_key(&veiled);
+                    self.operator.veil_adapted_in_place(&mut veiled, &key);
                     veiled
                 });
                 let maps = self.adaptation(veiled.as_ref().unwrap_or(scene));
@@ -295,15 +296,15 @@ impl<'f> Adapter<'f> {
     /// current cone half-saturation where it has seen frames; for the first frame, before or after a pre-adaptation,
     /// as the static operator's (the eye adapted to it: the course towards it starts with this frame, and the frame
     /// shows the eye some time after the change).
-    fn current_gain(&self, scene: &Frame, t: f64) -> Plane {
+    fn current_gain(&self, scene: &Frame, t: f64, key: &PictureKey) -> Plane {
         let (w, h) = (scene.width(), scene.height());
         let (op, course) = (self.operator, self.course);
         match self.state.as_ref().filter(|_| self.change.is_none()) {
             Some(state) => {
                 let courses = &state.courses;
-                op.display_gain(w, h, move |i| fastmath::ln(courses[i][0].sigma_at(t, System::Cone, course)))
+                op.display_gain(w, h, key, move |i| fastmath::ln(courses[i][0].sigma_at(t, System::Cone, course)))
             }
-            None => op.scene_gain(scene),
+            None => op.scene_gain(scene, key),
         }
     }
 
@@ -353,7 +354,7 @@ impl<'f> Adapter<'f> {
         // With glare on, the veil the display cannot show is added: it adapts the eye and is seen. The display's gain
         // is the eye's as the frame arrives (Eq. 4 at its current sigma_cone), before the frame moves it.
         if self.operator.glare.is_some() {
-            let gain = self.current_gain(&scene, t);
+            let gain = self.current_gain(&scene, t, &key);
             self.operator.veil_in_place(&mut scene, &gain);
         }
         let maps = self.adaptation(&scene);

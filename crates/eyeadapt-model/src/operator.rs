@@ -131,7 +131,7 @@ impl StaticOperator {
         // change of the scene's level (docs/model.md §13).
         let key = self.picture_key(&scene);
         // The display's gain follows the eye's adaptation to the scene as it is; the veil then adapts the eye.
-        self.veil_adapted_in_place(&mut scene);
+        self.veil_adapted_in_place(&mut scene, &key);
         let (photopic, scotopic) = local::luminance_planes(&scene);
         let kernel = self.kernel(scene.width(), scene.height());
         let adaptation = local::adaptation_maps(&photopic, &scotopic, &kernel, filter);
@@ -155,9 +155,9 @@ impl StaticOperator {
     /// With `glare` on, [`StaticOperator::veil_in_place`] for an eye adapted to `scene` as it is, at
     /// [`StaticOperator::scene_gain`]: the static operator's eye, and the eye that has long seen the scene before a
     /// change ([`crate::Adapter::pre_adapt`]); without it, nothing (the gain is not computed).
-    pub fn veil_adapted_in_place(&self, scene: &mut Frame) {
+    pub fn veil_adapted_in_place(&self, scene: &mut Frame, key: &display::PictureKey) {
         if self.glare.is_some() {
-            let gain = self.scene_gain(scene);
+            let gain = self.scene_gain(scene, key);
             self.veil_in_place(scene, &gain);
         }
     }
@@ -168,8 +168,15 @@ impl StaticOperator {
     /// bilinearly between the blocks' centres. Not per pixel: the bilateral filter's `I_A` follows texture above its
     /// 15% range, and a veil added to a textured region is seen at the region's gain. The rods' path has the same
     /// exponent, so the gain's ratio between two regions, all [`glare::apply`] uses below the peak, is the rods' too
-    /// where both are scotopic.
-    pub fn display_gain(&self, w: usize, h: usize, ln_sigma: impl Fn(usize) -> f32 + Sync) -> Plane {
+    /// where both are scotopic. With a display stage (`key`, docs/model.md §13) the gain is the stage's too, for a
+    /// region shown at its own adaptation luminance (`I_A` from `sigma_cone`, the inverse of Eq. 4).
+    pub fn display_gain(
+        &self,
+        w: usize,
+        h: usize,
+        key: &display::PictureKey,
+        ln_sigma: impl Fn(usize) -> f32 + Sync,
+    ) -> Plane {
         let b = (self.kernel(w, h).sigma_s.round() as usize).max(1);
         let (bw, bh) = (w.div_ceil(b), h.div_ceil(b));
         // The blocks' mean of ln sigma, a row of blocks at a time.
@@ -185,7 +192,13 @@ impl StaticOperator {
                 *o /= (ys.len() * (((i + 1) * b).min(w) - i * b)) as f32;
             }
         });
-        let sigma_disp = self.display.sigma();
+        let (sigma_disp, key, cone) = (self.display.sigma(), *key, self.cone);
+        let ln_beta = cone.beta.ln();
+        let staged = move |ln_s: f32| {
+            let g = sigma_disp * fastmath::exp(-ln_s);
+            let base = g * fastmath::exp((ln_s - ln_beta) / cone.alpha);
+            g * display::stage_gain(base, base, &key)
+        };
         // Block centres at (i + 0.5) b - 0.5 pixels; clamped beyond the outer centres.
         let at = |p: usize, n: usize| {
             let t = ((p as f32 + 0.5) / b as f32 - 0.5).clamp(0.0, (n - 1) as f32);
@@ -199,7 +212,7 @@ impl StaticOperator {
             let line: Vec<f32> =
                 (0..bw).map(|i| blocks[j0 * bw + i] + ty * (blocks[j1 * bw + i] - blocks[j0 * bw + i])).collect();
             for (g, &(i0, i1, tx)) in row.iter_mut().zip(&columns) {
-                *g = sigma_disp * fastmath::exp(-(line[i0] + tx * (line[i1] - line[i0])));
+                *g = staged(line[i0] + tx * (line[i1] - line[i0]));
             }
         });
         Plane::new(w, h, gain).expect("the frame's size")
@@ -207,10 +220,10 @@ impl StaticOperator {
 
     /// [`StaticOperator::display_gain`] for an eye adapted to `scene`: `ln sigma_cone` of each pixel's own luminance
     /// (Eq. 4), averaged as the model adapts.
-    pub fn scene_gain(&self, scene: &Frame) -> Plane {
+    pub fn scene_gain(&self, scene: &Frame, key: &display::PictureKey) -> Plane {
         let (cone, pixels) = (self.cone, scene.pixels());
         let (ln_beta, floor) = (cone.beta.ln(), local::LUMINANCE_FLOOR);
-        self.display_gain(scene.width(), scene.height(), move |i| {
+        self.display_gain(scene.width(), scene.height(), key, move |i| {
             ln_beta + cone.alpha * fastmath::ln(colour::photopic(pixels[i]).max(floor))
         })
     }
