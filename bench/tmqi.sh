@@ -17,7 +17,7 @@ VENV=$ROOT/target/bench-venv
 [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
 "$VENV/bin/python" -c "import numpy, scipy, PIL" 2>/dev/null ||
     "$VENV/bin/pip" install -q --disable-pip-version-check numpy scipy pillow
-"$VENV/bin/python" bench/tmqi.py --self-test
+"$VENV/bin/python" bench/tmqi.py --self-test >&2
 cargo build --release -q --bin eyeadapt
 cargo build --release -q -p eyeadapt-io --example scene_pfm
 BIN=$ROOT/target/release/eyeadapt
@@ -33,7 +33,7 @@ for f in "$DATA"/stills/exr/*.exr "$DATA"/stills/rgbe/*.hdr "$DATA"/stills/exr_c
     pngs=("$WORK/$n.default.png" "$WORK/$n.paper.png")
     for t in $TMOS; do
         rm -f "$WORK/$n.$t.png"
-        timeout 300 luminance-hdr-cli -l "$f" --tmo "$t" -o "$WORK/$n.$t.png" >/dev/null 2>&1 || true
+        timeout 300 luminance-hdr-cli -l "$f" --tmo "$t" -o "$WORK/$n.$t.png" >/dev/null 2>&1 || rm -f "$WORK/$n.$t.png"
         pngs+=("$WORK/$n.$t.png")
     done
     "$VENV/bin/python" - "$WORK/$n.pfm" "$n" "${pngs[@]}" <<'PY'
@@ -45,10 +45,11 @@ if min(scene.shape[:2]) < 176:
     sys.exit(0)
 cells = []
 for png in sys.argv[3:]:
-    if not os.path.exists(png):
+    try:
+        ldr = tmqi.read_ldr(png)
+    except Exception:  # no file, or not a picture: the tool failed on this still
         cells.append("fails")
         continue
-    ldr = tmqi.read_ldr(png)
     cells.append("size differs" if ldr.shape[:2] != scene.shape[:2] else f"{tmqi.tmqi(scene, ldr)[0]:.3f}")
 print(f"| {sys.argv[2]} | " + " | ".join(cells) + " |")
 PY

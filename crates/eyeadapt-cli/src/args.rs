@@ -34,7 +34,7 @@ pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
     /// Worker threads (default: all cores). The output is identical for any number.
-    #[arg(long, global = true, value_name = "N")]
+    #[arg(long, global = true, value_name = "N", allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Print what was done: calibration, filter, timings, clipped pixels.
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]
@@ -164,7 +164,7 @@ pub struct SequenceArgs {
     #[arg(long, value_parser = ["8", "10", "16"])]
     pub depth: Option<String>,
     /// JPEG quality for .jpg frames, 1-100 (default 90; JPEG frames only).
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100))]
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100), allow_negative_numbers = true)]
     pub quality: Option<u8>,
     /// Which encoder writes a video.
     #[arg(long, value_enum, default_value_t = EncoderArg::Auto)]
@@ -211,6 +211,18 @@ pub struct SimulateArgs {
     /// OpenEXR: the layer to read of the scene and of a --before file (as `map --layer`).
     #[arg(long, value_name = "NAME")]
     pub layer: Option<String>,
+    /// OpenEXR: the part of `--scene` to read, by name (as `map --part`).
+    #[arg(long, value_name = "NAME")]
+    pub part: Option<String>,
+    /// OpenEXR: the view of `--scene` to read, by name (as `map --view`).
+    #[arg(long, value_name = "NAME")]
+    pub view: Option<String>,
+    /// OpenEXR: cover the display window of `--scene` or its data window only (as `map --crop`) [default: display].
+    #[arg(long, value_enum)]
+    pub crop: Option<CropArg>,
+    /// Largest image accepted, in samples (as `map --max-pixels`).
+    #[arg(long, value_name = "N", default_value_t = eyeadapt_io::DEFAULT_MAX_SAMPLES, allow_negative_numbers = true)]
+    pub max_pixels: u64,
     /// Times after the change to render.
     #[arg(long, value_name = "LIST", value_parser = times, allow_hyphen_values = true, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
     pub at: Times,
@@ -295,7 +307,7 @@ pub struct InputArgs {
     pub crop: Option<CropArg>,
     /// Largest image accepted, in samples (width x height x channels), checked against the header before anything
     /// is allocated.
-    #[arg(long, value_name = "N", default_value_t = eyeadapt_io::DEFAULT_MAX_SAMPLES)]
+    #[arg(long, value_name = "N", default_value_t = eyeadapt_io::DEFAULT_MAX_SAMPLES, allow_negative_numbers = true)]
     pub max_pixels: u64,
 }
 
@@ -592,7 +604,7 @@ pub struct MapArgs {
     #[arg(long, value_parser = ["8", "16"])]
     pub depth: Option<String>,
     /// JPEG quality, 1-100 (default 90; JPEG output only).
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100))]
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=100), allow_negative_numbers = true)]
     pub quality: Option<u8>,
     /// Also write the adaptation maps I_A of cones and rods and the mesopic factor (f32 EXR, cd/m²); one input only.
     #[arg(long, value_name = "FILE")]

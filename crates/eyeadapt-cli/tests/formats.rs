@@ -5,7 +5,7 @@
 mod common;
 
 use eyeadapt_io::{read, Crop, ReadOptions};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn edge(p: &str) -> PathBuf {
     common::data_dir().join("edge").join(p)
@@ -331,6 +331,24 @@ fn info_lists_the_views_and_the_one_read_and_map_takes_view() {
     assert_eq!(o.status.code(), Some(2), "a view the file lacks is a usage error: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("Fog.exr") && err.contains("no view named 'centre' (views: left, right)"), "{err}");
+    // `simulate` reads its scene with the same options.
+    let frame_of = |view: &str| {
+        let d = dir.path().join(format!("simulate-{view}"));
+        let args = ["simulate", "--before", "1000", "--scene", fog, "--view", view, "--at", "2s", "-o"];
+        let o = common::run(&[&args[..], &[d.to_str().unwrap()]].concat());
+        (o, d)
+    };
+    let pngs = |d: &Path| -> Vec<Vec<u8>> {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()).collect();
+        files.sort();
+        files.iter().filter(|p| p.extension().is_some_and(|e| e == "png")).map(|p| std::fs::read(p).unwrap()).collect()
+    };
+    let ((left, dl), (right, dr)) = (frame_of("left"), frame_of("right"));
+    assert!(left.status.success() && right.status.success(), "{}", common::stderr(&right));
+    assert_ne!(pngs(&dl), pngs(&dr), "the two views are two scenes");
+    let (o, _) = frame_of("centre");
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    assert!(common::stderr(&o).contains("no view named 'centre'"), "{}", common::stderr(&o));
     if common::full("edge/exr_multipart_sequence/multipart.0001.exr") {
         let multipart = edge("exr_multipart_sequence/multipart.0001.exr");
         let o = common::run(&["info", multipart.to_str().unwrap(), "--view", "left"]);

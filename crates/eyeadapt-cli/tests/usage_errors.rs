@@ -43,6 +43,12 @@ fn bad_values_are_usage_errors_with_the_checks_message() {
         assert_usage(&args, &format!("'{value}': a duration must be >= 0"));
     };
     simulate("--at", "-5s");
+    // Negative integers too: clap's own check of the value, not "unexpected argument".
+    for (flag, value) in [("--quality", "-5"), ("--threads", "-1"), ("--max-pixels", "-3")] {
+        let (code, err, _) = refused(&["map", e, "-o", "OUT/a.jpg", flag, value]);
+        assert_eq!(code, 2, "{flag} {value}: {err}");
+        assert!(err.contains(&format!("invalid value '{value}' for '{flag}")), "{flag} {value}: {err}");
+    }
     simulate("--before-duration", "-1m");
     simulate("--duration", "-40m");
     assert_usage(
