@@ -12,6 +12,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
+/// `n` frames in words: "1 frame", "2 frames".
+pub fn count(n: usize) -> String {
+    format!("{n} frame{}", if n == 1 { "" } else { "s" })
+}
+
 /// A printf integer conversion in a file name: `%d`, `%4d`, `%04d`.
 pub struct Pattern {
     prefix: String,

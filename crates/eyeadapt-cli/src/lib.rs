@@ -81,11 +81,11 @@ pub fn execute(cli: &Cli) -> anyhow::Result<Done> {
         args::Command::Info(a) => files(info::run(a)?),
         args::Command::Sequence(a) => {
             let n = sequence::run(a, cli.overwrite, cli.verbose)?;
-            Done::Summary(format!("wrote {n} frames to {}", a.output.display()))
+            Done::Summary(format!("wrote {} to {}", frames::count(n), a.output.display()))
         }
         args::Command::Simulate(a) => {
             let v = simulate::run(a, cli.overwrite, cli.verbose)?;
-            Done::Summary(format!("wrote {} frames to {}", v.len(), a.output.display()))
+            Done::Summary(format!("wrote {} to {}", frames::count(v.len()), a.output.display()))
         }
         args::Command::Validate(args::ValidateCommand::Tvi(a)) => Done::Summary(validate::tvi(a, cli.overwrite)?),
         args::Command::Validate(args::ValidateCommand::Curves(a)) => Done::Summary(validate::curves(a, cli.overwrite)?),

@@ -123,7 +123,7 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
     if crate::interrupt::requested() {
         let msg = match written {
             0 => "no frame written".to_string(),
-            n => format!("{n} of {} frames written to {}", files.len(), args.output.display()),
+            n => format!("{n} of {} written to {}", crate::frames::count(files.len()), args.output.display()),
         };
         return Err(crate::interrupt::Interrupted(msg).into());
     }

@@ -109,7 +109,12 @@ pub fn run(args: &SimulateArgs, overwrite: bool, verbose: u8) -> Result<Vec<Path
     for (&t, path) in times.iter().zip(frame_paths) {
         if crate::interrupt::requested() {
             bar.finish_and_clear();
-            let msg = format!("{} of {} frames written to {}", written.len(), times.len(), args.output.display());
+            let msg = format!(
+                "{} of {} written to {}",
+                written.len(),
+                crate::frames::count(times.len()),
+                args.output.display()
+            );
             return Err(crate::interrupt::Interrupted(msg).into());
         }
         let frame = a.process(&scene.frame, t)?;
@@ -142,8 +147,8 @@ pub fn run(args: &SimulateArgs, overwrite: bool, verbose: u8) -> Result<Vec<Path
         sink.finish()?;
         if crate::interrupt::requested() {
             let msg = match encoded {
-                0 => format!("{} frames written to {}, no video", written.len(), args.output.display()),
-                n => format!("{n} of {frames} video frames written to {}", path.display()),
+                0 => format!("{} written to {}, no video", crate::frames::count(written.len()), args.output.display()),
+                n => format!("{n} of {} written to {}", crate::frames::count(frames), path.display()),
             };
             return Err(crate::interrupt::Interrupted(msg).into());
         }

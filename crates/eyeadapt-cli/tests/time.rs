@@ -37,9 +37,9 @@ fn write_room(dir: &Path, name: &str, k: f32) -> PathBuf {
 }
 
 /// `simulate` of the room at night after 1000 cd/m², at the times `at`, into `out`.
-fn simulate(scene: &Path, at: &str, out: &Path) {
+fn simulate(scene: &Path, at: &str, out: &Path) -> String {
     let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
-    ok(&["simulate", "--before", "1000", "--scene", s, "--scene-luminance", "0.05", "--at", at, "-o", o]);
+    ok(&["simulate", "--before", "1000", "--scene", s, "--scene-luminance", "0.05", "--at", at, "-o", o])
 }
 
 #[test]
@@ -260,8 +260,8 @@ fn a_simulated_frame_depends_on_its_time_alone() {
     let dir = tempfile::tempdir().unwrap();
     let scene = write_room(dir.path(), "room.exr", 1.0);
     let d = |name: &str| dir.path().join(name);
-    simulate(&scene, "1m", &d("a"));
-    simulate(&scene, "30s,1m", &d("b"));
+    let (one, two) = (simulate(&scene, "1m", &d("a")), simulate(&scene, "30s,1m", &d("b")));
+    assert!(one.contains("wrote 1 frame to") && two.contains("wrote 2 frames to"), "{one} / {two}");
     simulate(&scene, "1s,5s", &d("c"));
     simulate(&scene, "11s,15s", &d("e"));
     simulate(&scene, "0s", &d("z"));

@@ -49,6 +49,14 @@ def test_a_numpy_scalar_is_a_luminance_as_a_float_is(corpus):
     np.testing.assert_array_equal(eyeadapt.simulate(scene, level, at=[1.0])[0], by_float)
 
 
+def test_simulate_given_a_path_says_to_read_it_first(corpus):
+    path = frames(corpus)[0]
+    image = eyeadapt.read(path)
+    for scene, before in [(str(path), 1000.0), (path, 1000.0), (image.rgb * image.scale, str(path))]:
+        with pytest.raises(TypeError, match=r"eyeadapt\.read\(path\)"):
+            eyeadapt.simulate(scene, before, at=[1.0])
+
+
 def test_adapter_refuses_a_frame_of_another_size(corpus):
     image = eyeadapt.read(frames(corpus)[0])
     h, w, _ = image.rgb.shape

@@ -44,11 +44,18 @@ _DEFAULT = _eyeadapt.MODEL_DEFAULTS
 
 def _before(value: Any) -> Any:
     """What the eye saw before: a luminance (any number, numpy's scalars too) as a float, else an H×W×3 scene."""
+    if isinstance(value, (str, bytes, os.PathLike)):
+        return _rgb(value, "what the eye saw before")  # a path: the TypeError that says to read it
     return float(value) if np.ndim(value) == 0 else _rgb(value, "what the eye saw before")
 
 
 def _rgb(array: Any, what: str = "rgb") -> np.ndarray:
     """An H×W×3 C-contiguous float32 array of ``array`` (a copy only where needed)."""
+    if isinstance(array, (str, bytes, os.PathLike)):
+        raise TypeError(
+            f"{what} must be an H×W×3 array of cd/m², not the path {os.fspath(array)!r}: read the file first, "
+            "image = eyeadapt.read(path), and pass image.rgb * image.scale"
+        )
     a = np.ascontiguousarray(array, dtype=np.float32)
     if a.ndim != 3 or a.shape[2] != 3:
         raise ValueError(f"{what} must be an H×W×3 array, not shape {a.shape}")
