@@ -177,6 +177,18 @@ fn a_broken_file_is_reported_and_the_batch_goes_on() {
     assert!(err.contains("broken.hdr") && err.contains("truncated"), "{err}");
     assert!(!err.contains("panicked"));
     assert!(out.join("desk.png").exists() && !out.join("broken.png").exists());
+    // An OpenEXR file cut short says so, in those words (the exr crate's own are "reference to missing bytes").
+    let cut = dir.path().join("cut.exr");
+    let whole = std::fs::read(&ex).unwrap();
+    std::fs::write(&cut, &whole[..whole.len() / 2]).unwrap();
+    let cut_png = out.join("cut.png");
+    for args in
+        [vec!["info", cut.to_str().unwrap()], vec!["map", cut.to_str().unwrap(), "-o", cut_png.to_str().unwrap()]]
+    {
+        let err = stderr(&run(&args));
+        assert!(err.contains("cut.exr") && err.contains("truncated"), "{args:?}: {err}");
+        assert!(!err.contains("missing bytes"), "{err}");
+    }
     let o = run(&["info", dir.path().join("missing.exr").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("missing.exr"));

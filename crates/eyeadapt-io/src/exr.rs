@@ -92,9 +92,15 @@ pub struct Exr {
     pub display_window: Window,
 }
 
+/// What the exr crate says of a file that ends early ("reference to missing bytes", its name for an unexpected end).
+const EXR_UNEXPECTED_END: &str = "reference to missing bytes";
+
 fn exr_error(e: exr::error::Error) -> ErrorKind {
     match e {
         exr::error::Error::NotSupported(what) => ErrorKind::Unsupported(format!("OpenEXR {what}")),
+        exr::error::Error::Invalid(what) if what == EXR_UNEXPECTED_END => {
+            invalid("OpenEXR: truncated: the file ends before the data its header points to".to_string())
+        }
         exr::error::Error::Io(io) if io.kind() != std::io::ErrorKind::UnexpectedEof => ErrorKind::Io(io),
         other => invalid(format!("OpenEXR: {other}")),
     }
