@@ -179,6 +179,9 @@ fn text(r: &Report) -> String {
         None => "--acuity blurs at every luminance".to_string(),
     };
     lines.push(format!("  field        {}° wide, {:.1} px/°; {below}", r.fov_degrees, r.pixels_per_degree));
+    if let Some(hint) = panorama_hint(r.width, r.height, r.fov_degrees) {
+        lines.push(format!("  hint         {hint}"));
+    }
     lines.push(format!(
         "  glare        --glare scatters {:.1}% of each pixel's light (25 years, pigmentation 0.5)",
         100.0 * r.glare_scattered_fraction
@@ -238,4 +241,11 @@ pub fn sanitized_text(z: &eyeadapt_io::Sanitized) -> String {
          luminance, {} filled from their neighbours, {} left black",
         z.nan, z.infinite, z.negative, r.desaturated, r.filled, r.blackened
     )
+}
+
+/// A hint toward `--fov 360` for a picture of an equirectangular panorama's shape (2:1) read at another field of
+/// view: `--acuity` and `--glare` take pixels to degrees by it (docs/model.md §10).
+pub fn panorama_hint(width: usize, height: usize, fov_degrees: f32) -> Option<&'static str> {
+    (width == 2 * height && fov_degrees != 360.0)
+        .then_some("2:1, the shape of an equirectangular panorama: if it is one, give --fov 360")
 }

@@ -269,6 +269,9 @@ fn map_one(
             ms(t_map),
             ms(total - t_read - t_map)
         );
+        if let Some(hint) = crate::info::panorama_hint(w, h, op.fov.degrees) {
+            report.push_str(&format!("\n  hint: {hint}"));
+        }
         if let Written::Sdr { at_top } = written {
             let clipped = at_top as f32 / (w * h).max(1) as f32;
             report.push_str(&format!(", {:.2}% of pixels at the display peak", 100.0 * clipped));

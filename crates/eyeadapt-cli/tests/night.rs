@@ -107,7 +107,19 @@ fn info_reports_the_field_of_view() {
     // 322 px over 360°.
     assert!((v[0]["pixels_per_degree"].as_f64().unwrap() - 322.0 / 360.0).abs() < 1e-6);
     let o = common::run(&["info", input.to_str().unwrap()]);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("60° wide, 5.4 px/°"), "default fov not shown");
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(text.contains("60° wide, 5.4 px/°"), "default fov not shown");
+    assert!(!text.contains("--fov 360"), "no panorama hint for a portrait picture: {text}");
+    // A 2:1 picture, the shape of an equirectangular panorama, gets the hint unless --fov 360 is given.
+    let dir = tempfile::tempdir().unwrap();
+    let pano = dir.path().join("pano.exr");
+    eyeadapt_io::write_exr(&pano, &eyeadapt_model::Frame::filled(64, 32, [1.0; 3]).unwrap(), None).unwrap();
+    let info = |extra: &[&str]| {
+        let o = common::run(&[&["info", pano.to_str().unwrap()], extra].concat());
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    assert!(info(&[]).contains("if it is one, give --fov 360"), "{}", info(&[]));
+    assert!(!info(&["--fov", "360"]).contains("give --fov 360"), "{}", info(&["--fov", "360"]));
 }
 
 #[test]
