@@ -188,29 +188,31 @@ fn files_are_served_by_index_never_by_path() {
 fn bad_parameters_are_400_with_a_message() {
     let v = Viewer::start(&[&desk()]);
     for (query, says) in [
-        ("scene_luminance=abc", "--scene-luminance"),
+        ("scene_luminance=abc", "'scene_luminance'"),
         ("scene_luminance=-1", "scene"),
         ("scale=2&scene_luminance=1", "cannot be used with"),
         ("sigma_g=0", "sigma"),
         ("display_adaptation=0", "adaptation"),
         ("highlights=glow", "glow"),
         ("filter=slow", "slow"),
-        ("colour=1", "unexpected argument '--colour'"),
+        ("colour=1", "unexpected argument 'colour'"),
         ("Scene_Luminance=1", "not an option name"),
-        ("t=5", "--before"),
-        ("before=1000", "--t"),
+        ("t=5", "before"),
+        ("before=1000", "provided: t"),
         ("t=soon&before=1", "soon"),
-        ("time_course=fitted", "--t"),
+        ("time_course=fitted", "provided: before t"),
         ("file=0", "given twice"),
         ("client=a", "together"),
         ("client=a&seq=x", "seq"),
         ("layer=NoSuchLayer", "NoSuchLayer"),
         ("acuity=yes", "acuity=true"),
-        ("glare_age=40", "--glare"),
+        ("glare_age=40", "glare"),
     ] {
         let a = v.api("/api/render", &format!("file=0&{query}"));
         assert_eq!(a.status, 400, "{query}: {}", a.text());
         assert!(a.text().contains(says), "{query}: {:?} should say {says:?}", a.text());
+        // Options as the query names them, never as a command line: no `--t <DURATION>`.
+        assert!(!a.text().contains("--") && !a.text().contains(" <DURATION>"), "{query}: {:?}", a.text());
     }
     let pixel = v.api("/api/pixel", "file=0&x=322&y=0");
     assert_eq!(pixel.status, 400, "{pixel:?}");

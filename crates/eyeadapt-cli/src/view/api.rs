@@ -149,13 +149,43 @@ fn clap_message(e: &clap::Error) -> String {
         .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with("tip:"))
         .map(str::trim)
         .collect();
-    let message = lines.join(" ");
+    let message = query_names(&lines.join(" "));
     let message = message.strip_prefix("error: ").unwrap_or(&message).to_string();
     if e.kind() == clap::error::ErrorKind::UnknownArgument {
         format!("{message} (options are those of eyeadapt map and simulate, named with _ for -: scene_luminance)")
     } else {
         message
     }
+}
+
+/// clap's names of options (`'--scene-luminance <L>'`, `--before`) as the query names them (`'scene_luminance'`,
+/// `before`): the page's user never typed a command line.
+fn query_names(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(at) = rest.find("--") {
+        out.push_str(&rest[..at]);
+        let after = &rest[at + 2..];
+        let end = after.find(|c: char| !(c.is_ascii_alphanumeric() || c == '-')).unwrap_or(after.len());
+        if end == 0 {
+            out.push_str("--");
+            rest = after;
+            continue;
+        }
+        out.push_str(&after[..end].replace('-', "_"));
+        // A value placeholder after the name (`--t <DURATION>`) is clap's usage, not the query's.
+        let tail = &after[end..];
+        rest = match tail
+            .strip_prefix(' ')
+            .filter(|t| t.starts_with('<'))
+            .and_then(|t| t.find('>').map(|i| &t[i + 1..]))
+        {
+            Some(past) => past,
+            None => tail,
+        };
+    }
+    out.push_str(rest);
+    out
 }
 
 /// What the page is told of each file.
