@@ -328,7 +328,9 @@ pub const DEFAULT_QUALITY: u8 = 90;
 pub fn run(args: &MapArgs, verbose: u8, overwrite: bool) -> Result<usize> {
     let jobs = plan(args)?;
     args.input.checked_calibration()?;
-    refuse_existing(jobs.iter().map(|j| j.output.as_path()).chain(args.save_adaptation.as_deref()), overwrite)?;
+    let outputs = || jobs.iter().map(|j| j.output.as_path()).chain(args.save_adaptation.as_deref());
+    refuse_existing(outputs(), overwrite)?;
+    crate::usage::refuse_missing_folders(outputs(), &args.out_dir.iter().map(|d| d.as_path()).collect::<Vec<_>>())?;
     let op = args.model.operator();
     if let Err(e) = op.validate() {
         bail!(Usage(e.to_string()));

@@ -38,6 +38,12 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
         None => vec![args.output.clone()],
     };
     crate::usage::refuse_existing(outputs.iter().map(|p| p.as_path()), overwrite)?;
+    // A frame pattern's folder is one to fill; a video's is the folder of an output file.
+    let pattern_folder = sink.image_path(1).and_then(|p| p.parent().map(std::path::Path::to_path_buf));
+    crate::usage::refuse_missing_folders(
+        outputs.iter().map(|p| p.as_path()),
+        &pattern_folder.as_deref().into_iter().collect::<Vec<_>>(),
+    )?;
     // Calibration: resolved on the first frame, then kept, so a change of light stays a change of light. The first
     // frame, read for it, is the first one mapped (not read twice).
     let first = scene::load(&files[0], &args.input)?;

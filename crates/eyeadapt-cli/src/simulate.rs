@@ -91,6 +91,7 @@ pub fn run(args: &SimulateArgs, overwrite: bool, verbose: u8) -> Result<Vec<Path
         frame_paths.iter().map(|p| p.as_path()).chain(extra.into_iter().flatten()),
         overwrite,
     )?;
+    crate::usage::refuse_missing_folders(extra.into_iter().flatten(), &[args.output.as_path()])?;
     let scene = scene::load(&args.scene, &scene_input(args))?;
     let before = match &args.before {
         Before::File(p) => {

@@ -34,6 +34,29 @@ pub fn refuse_existing<'a>(
     }
 }
 
+/// Refuse, before anything is written, outputs whose folder does not exist, unless it lies within one of `filled`,
+/// the folders this command is told to fill (which it creates). One rule for every command: a folder the user names
+/// as a folder (`--out-dir`, the `-o` of `simulate` and `validate`, the folder of `sequence`'s frame pattern) is
+/// created with its parents; the folder of an output file is not, so a typo never makes folders.
+pub fn refuse_missing_folders<'a>(
+    outputs: impl IntoIterator<Item = &'a Path>,
+    filled: &[&Path],
+) -> std::result::Result<(), Usage> {
+    for output in outputs {
+        let folder = output.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if folder.is_dir() || filled.iter().any(|f| folder.starts_with(f)) {
+            continue;
+        }
+        return Err(Usage(format!(
+            "{}: the folder {} does not exist (eyeadapt creates the folders it is told to fill, not the folder of an \
+             output file)",
+            output.display(),
+            folder.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Whether an error is the user's to fix in the command line (exit 2): a part or view the file does not have.
 pub fn is_usage(e: &anyhow::Error) -> bool {
     e.is::<Usage>()

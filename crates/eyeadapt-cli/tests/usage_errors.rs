@@ -58,6 +58,28 @@ fn bad_values_are_usage_errors_with_the_checks_message() {
 }
 
 #[test]
+fn an_output_files_missing_folder_is_refused_and_a_folder_to_fill_is_made() {
+    let ex = example();
+    let e = ex.to_str().unwrap();
+    let says = "does not exist (eyeadapt creates the folders it is told to fill, not the folder of an output file)";
+    assert_usage(&["map", e, "-o", "OUT/typo/a.png"], says);
+    assert_usage(&["map", e, "-o", "OUT/a.png", "--save-adaptation", "OUT/typo/maps.exr"], says);
+    assert_usage(&["sequence", e, "-o", "OUT/typo/a.mp4"], says);
+    assert_usage(
+        &["simulate", "--before", "1000", "--scene", e, "--at", "1s", "-o", "OUT/s", "--video", "OUT/typo/v.mp4"],
+        says,
+    );
+    // The folders a command is told to fill are made, with their parents.
+    let dir = tempfile::tempdir().unwrap();
+    let filled = dir.path().join("new/deeper");
+    let o = common::run(&["map", e, "--out-dir", filled.to_str().unwrap()]);
+    assert!(o.status.success() && filled.join("desk.png").exists(), "{}", common::stderr(&o));
+    let frames = dir.path().join("frames/f.%04d.png");
+    let o = common::run(&["sequence", e, "-o", frames.to_str().unwrap()]);
+    assert!(o.status.success() && dir.path().join("frames/f.0001.png").exists(), "{}", common::stderr(&o));
+}
+
+#[test]
 fn unknown_parts_and_views_list_the_choices() {
     let ex = example();
     let e = ex.to_str().unwrap();
