@@ -226,7 +226,7 @@ pub struct SimulateArgs {
     /// Times after the change to render.
     #[arg(long, value_name = "LIST", value_parser = times, allow_hyphen_values = true, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
     pub at: Times,
-    /// Folder for the frames (created if missing), named in time order: 00_1s.png, 01_3s.png, ...
+    /// Folder for the frames (created if missing), named by their time alone: t0001.000s.png, t0003.000s.png, ...
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
     /// Also write a contact sheet of the frames with their times: .png or .jpg.

@@ -84,8 +84,7 @@ pub fn run(args: &SimulateArgs, overwrite: bool, verbose: u8) -> Result<Vec<Path
     }
     let request = Request { encoder: args.encoder, ten_bit: false, preset: None, hdr };
     let video = args.video.as_deref().map(|v| crate::video::plan(v, args.fps, request)).transpose()?;
-    let frame_paths: Vec<PathBuf> =
-        times.iter().enumerate().map(|(i, &t)| args.output.join(format!("{i:02}_{}.png", timing::label(t)))).collect();
+    let frame_paths: Vec<PathBuf> = times.iter().map(|&t| args.output.join(timing::frame_name(t))).collect();
     let extra = [args.contact_sheet.as_deref(), args.video.as_deref()];
     crate::usage::refuse_existing(
         frame_paths.iter().map(|p| p.as_path()).chain(extra.into_iter().flatten()),

@@ -27,6 +27,13 @@ pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
     text.split(',').filter(|s| !s.trim().is_empty()).map(parse).collect()
 }
 
+/// The file name of `simulate`'s frame at `seconds` after the change: its time alone, fixed-width so that names sort
+/// in time order (to 9999.999 s, 2.8 h), so that two runs into one folder never give one time two names:
+/// `t0060.000s.png`.
+pub fn frame_name(seconds: f64) -> String {
+    format!("t{seconds:08.3}s.png")
+}
+
 /// A short label: `1s`, `2.5s`, `1m`, `1m30s`, `2h`.
 pub fn label(seconds: f64) -> String {
     let whole = |v: f64| if (v - v.round()).abs() < 1e-9 { format!("{}", v.round() as i64) } else { format!("{v:.1}") };

@@ -181,7 +181,7 @@ fn simulate_reads_the_layer_asked_for() {
     let common = ["simulate", "--before", "1000", "--at", "10s", "--scale", "1"];
     ok(&[&common[..], &["--scene", &s(&render), "--layer", "AO", "-o", &s(&a)]].concat());
     ok(&[&common[..], &["--scene", &s(&occlusion), "-o", &s(&b)]].concat());
-    let frame = |d: &Path| std::fs::read(d.join("00_10s.png")).unwrap();
+    let frame = |d: &Path| std::fs::read(d.join("t0010.000s.png")).unwrap();
     assert_eq!(frame(&a), frame(&b));
 }
 

@@ -146,7 +146,16 @@ fn simulate_dark_and_light_adaptation_with_a_contact_sheet() {
     names.sort();
     assert_eq!(
         names,
-        ["00_1s.png", "01_3s.png", "02_6s.png", "03_12s.png", "04_1m.png", "05_2m.png", "06_4m.png", "07_16m.png"]
+        [
+            "t0001.000s.png",
+            "t0003.000s.png",
+            "t0006.000s.png",
+            "t0012.000s.png",
+            "t0060.000s.png",
+            "t0120.000s.png",
+            "t0240.000s.png",
+            "t0960.000s.png"
+        ]
     );
     let means: Vec<f64> = names.iter().map(|n| mean_code(&dark.join(n))).collect();
     assert!(means.windows(2).all(|w| w[1] >= w[0] - 0.01), "dark adaptation: visibility rises {means:?}");
@@ -168,8 +177,8 @@ fn simulate_dark_and_light_adaptation_with_a_contact_sheet() {
         "-o",
         light.to_str().unwrap(),
     ]);
-    let first = mean_code(&light.join("00_0.5s.png"));
-    let last = mean_code(&light.join("02_3m.png"));
+    let first = mean_code(&light.join("t0000.500s.png"));
+    let last = mean_code(&light.join("t0180.000s.png"));
     assert!(first > last + 20.0, "over-exposed at first: {first} vs {last}");
 }
 
@@ -266,10 +275,16 @@ fn a_simulated_frame_depends_on_its_time_alone() {
     simulate(&scene, "11s,15s", &d("e"));
     simulate(&scene, "0s", &d("z"));
     let bytes = |p: PathBuf| std::fs::read(p).unwrap();
-    assert_eq!(bytes(d("a/00_1m.png")), bytes(d("b/01_1m.png")), "1 min alone = 1 min after 30 s");
-    assert_ne!(bytes(d("c/01_5s.png")), bytes(d("e/01_15s.png")), "5 s and 15 s after the change differ");
+    assert_eq!(bytes(d("a/t0060.000s.png")), bytes(d("b/t0060.000s.png")), "1 min alone = 1 min after 30 s");
+    assert_ne!(bytes(d("c/t0005.000s.png")), bytes(d("e/t0015.000s.png")), "5 s and 15 s after the change differ");
+    // Two runs into one folder: a time keeps its one name, whatever else was asked for.
+    simulate(&scene, "30s", &d("a"));
+    let mut names: Vec<String> =
+        std::fs::read_dir(d("a")).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["t0030.000s.png", "t0060.000s.png"]);
     assert!(
-        mean_code(&d("a/00_1m.png")) > 2.0 * mean_code(&d("z/00_0s.png")),
+        mean_code(&d("a/t0060.000s.png")) > 2.0 * mean_code(&d("z/t0000.000s.png")),
         "a minute after the lights go off the eye has recovered from the moment of the change"
     );
 }

@@ -223,7 +223,7 @@ fn ctrl_c_during_a_simulated_time_lapse_keeps_the_video_so_far() {
     let n = frames_written(&err, 1201, &video);
     assert!((1..1201).contains(&n), "{n} frames");
     assert_eq!(decoded_frames(&video, "embedded"), n);
-    assert_eq!(names(&frames), ["00_1s.png"]);
+    assert_eq!(names(&frames), ["t0001.000s.png"]);
     assert_eq!(names(dir.path()), ["frames", "lapse.mp4"], "no temporary file left");
 }
 

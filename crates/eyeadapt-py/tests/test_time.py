@@ -71,7 +71,7 @@ def test_simulate_frames_are_the_frames_of_eyeadapt_simulate(data, run_cli, tmp_
     image = eyeadapt.read(scene, scale=0.01)
     # Asked out of order: returned in the order asked, each frame depending on its own time alone.
     got = eyeadapt.simulate(image.rgb * image.scale, 1000.0, at=[300, 1, 30])
-    for frame, name in zip(got, ["02_5m.png", "00_1s.png", "01_30s.png"]):
+    for frame, name in zip(got, ["t0300.000s.png", "t0001.000s.png", "t0030.000s.png"]):
         np.testing.assert_array_equal(eyeadapt.to_sdr(frame), png_codes(tmp_path / name), name)
     # Dark adaptation: the dim scene brightens with time in the dark.
     assert got[1].mean() < got[2].mean() < got[0].mean()
