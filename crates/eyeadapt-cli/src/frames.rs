@@ -107,6 +107,14 @@ pub enum FrameSink {
 }
 
 impl FrameSink {
+    /// The video's encoder in words ([`VideoPlan::describe`]), for a video; `None` for image frames.
+    pub fn video_encoder(&self) -> Option<String> {
+        match self {
+            Self::Video { plan, .. } => Some(plan.describe()),
+            Self::Images { .. } => None,
+        }
+    }
+
     /// The sink for `output`: a video by its extension (its encoder chosen by `encoder` and `preset`, and checked
     /// to be there), else an image pattern (which must hold a `%d`). Every error is one of usage.
     pub fn new(

@@ -28,6 +28,9 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
         args.model.hdr(),
     )
     .map_err(|e| crate::usage::Usage(format!("{e:#}")))?;
+    if let Some(encoder) = sink.video_encoder().filter(|_| verbose > 0) {
+        eprintln!("video: {encoder} -> {}", args.output.display());
+    }
     for (i, f) in files.iter().enumerate() {
         if sink.image_path(i + 1).is_some_and(|o| o.canonicalize().ok() == f.canonicalize().ok()) {
             return Err(crate::usage::Usage(format!("{}: output would overwrite an input", f.display())).into());

@@ -84,6 +84,9 @@ pub fn run(args: &SimulateArgs, overwrite: bool, verbose: u8) -> Result<Vec<Path
     }
     let request = Request { encoder: args.encoder, ten_bit: false, preset: None, hdr };
     let video = args.video.as_deref().map(|v| crate::video::plan(v, args.fps, request)).transpose()?;
+    if let Some(v) = video.as_ref().filter(|_| verbose > 0) {
+        eprintln!("video: {} -> {}", v.describe(), v.path().display());
+    }
     let frame_paths: Vec<PathBuf> = times.iter().map(|&t| args.output.join(timing::frame_name(t))).collect();
     let extra = [args.contact_sheet.as_deref(), args.video.as_deref()];
     crate::usage::refuse_existing(

@@ -162,6 +162,20 @@ pub fn plan(target: &Path, fps: f64, request: Request<'_>) -> std::result::Resul
 }
 
 impl VideoPlan {
+    /// The encoder in words, for `-v`: "embedded H.264 (OpenH264), 8-bit", "ffmpeg x265 (preset veryfast), 10-bit PQ".
+    pub fn describe(&self) -> String {
+        match &self.encoder {
+            Encoder::Embedded => "embedded H.264 (OpenH264), 8-bit".to_string(),
+            Encoder::EmbeddedAv1 { transfer, .. } => format!("embedded AV1 (rav1e), 10-bit {}", transfer.name()),
+            Encoder::Ffmpeg { format: ffmpeg::Format::Sdr { ten_bit }, preset } => {
+                format!("ffmpeg x264 (preset {preset}), {}-bit", if *ten_bit { 10 } else { 8 })
+            }
+            Encoder::Ffmpeg { format: ffmpeg::Format::Hdr { transfer, .. }, preset } => {
+                format!("ffmpeg x265 (preset {preset}), 10-bit {}", transfer.name())
+            }
+        }
+    }
+
     /// The target file.
     pub fn path(&self) -> &Path {
         &self.target

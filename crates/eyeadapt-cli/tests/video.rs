@@ -282,9 +282,12 @@ fn a_simulated_time_lapse_by_the_embedded_encoder() {
         "60",
         "--fps",
         "2",
+        "-v",
     ];
     let o = run(&args);
     assert!(o.status.success(), "{}", common::stderr(&o));
+    // -v names the encoder that writes the video.
+    assert!(common::stderr(&o).contains("video: embedded H.264 (OpenH264), 8-bit"), "{}", common::stderr(&o));
     let (w, h) = EXAMPLE;
     let d = video_check::decode(&video, (w, h));
     // 10 min at 60x is 10 s of video; 2 fps: 21 frames, the first at the change.
