@@ -20,8 +20,12 @@ struct LayerReport {
 struct Report {
     file: String,
     format: String,
+    /// The size of the picture `map` writes with the same options: the display window by default, the data window
+    /// with `--crop data` (`picture_window`); the file's image for formats without windows.
     width: usize,
     height: usize,
+    /// OpenEXR: the window `width`, `height`, `pixels_per_degree` and the acuity threshold are for.
+    picture_window: Option<&'static str>,
     channels: Vec<String>,
     parts: Vec<String>,
     part: Option<usize>,
@@ -83,14 +87,22 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
     let frac = |f: &dyn Fn(f32) -> bool| y.iter().filter(|&&v| f(v)).count() as f32 / n as f32;
     let win = |w: eyeadapt_io::exr::Window| [w.0.into(), w.1.into(), w.2 as i64, w.3 as i64];
     let info = &s.info;
+    // The picture `map` writes: the display window unless `--crop data` (its default, not the statistics').
+    let shown_crop = args.input.crop.unwrap_or(CropArg::Display);
+    let (width, height, picture_window) = match (info.windows, shown_crop) {
+        (Some((_, display)), CropArg::Display) => (display.2, display.3, Some("display")),
+        (Some(_), CropArg::Data) => (s.frame.width(), s.frame.height(), Some("data")),
+        (None, _) => (s.frame.width(), s.frame.height(), None),
+    };
     let fov = FieldOfView { degrees: args.fov };
-    let pixels_per_degree = fov.pixels_per_degree(s.frame.width());
+    let pixels_per_degree = fov.pixels_per_degree(width);
     let acuity_below = acuity::luminance_for_frequency(pixels_per_degree / 2.0);
     Ok(Report {
         file: path.display().to_string(),
         format: info.format.clone(),
-        width: s.frame.width(),
-        height: s.frame.height(),
+        width,
+        height,
+        picture_window,
         channels: info.channels.clone(),
         parts: info.parts.clone(),
         part: info.part,
@@ -134,7 +146,10 @@ fn text(r: &Report) -> String {
     let mut lines = Vec::new();
     lines.push(r.file.to_string());
     lines.push(format!("  format       {}", r.format));
-    lines.push(format!("  size         {}x{}", r.width, r.height));
+    match r.picture_window {
+        Some(w) => lines.push(format!("  size         {}x{} (the {w} window, as map writes it)", r.width, r.height)),
+        None => lines.push(format!("  size         {}x{}", r.width, r.height)),
+    }
     lines.push(format!("  channels     {}", r.channels.join(",")));
     if r.parts.len() > 1 {
         let part = r.part.unwrap_or(0);

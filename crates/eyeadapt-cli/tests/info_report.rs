@@ -22,7 +22,21 @@ fn statistics_cover_the_data_window_not_the_padding() {
     let display = info_json(&[p, "--crop", "display"]);
     assert_eq!(default["statistics_window"], "data");
     assert_eq!(default["fraction_scotopic"], data["fraction_scotopic"]);
-    assert_eq!((default["width"].as_u64(), default["height"].as_u64()), (Some(400), Some(300)));
+    // The size (and pixels per degree) are those of the picture map writes: the display window unless --crop data.
+    let size = |v: &serde_json::Value| (v["width"].as_u64().unwrap(), v["height"].as_u64().unwrap());
+    assert_eq!((size(&default), default["picture_window"].clone()), ((501, 401), "display".into()));
+    assert_eq!((size(&data), data["picture_window"].clone()), ((400, 300), "data".into()));
+    let dir = tempfile::tempdir().unwrap();
+    for (extra, json) in [(None, &default), (Some("data"), &data)] {
+        let out = dir.path().join(format!("{extra:?}.png"));
+        let mut args = vec!["map", p, "-o", out.to_str().unwrap()];
+        args.extend(extra.map(|c| ["--crop", c]).into_iter().flatten());
+        assert!(common::run(&args).status.success());
+        let png = image::image_dimensions(&out).unwrap();
+        assert_eq!((u64::from(png.0), u64::from(png.1)), size(json), "info's size is map's, {extra:?}");
+        let ppd = json["pixels_per_degree"].as_f64().unwrap();
+        assert!((ppd - f64::from(png.0) / 60.0).abs() < 1e-4, "px/° of map's picture: {ppd}");
+    }
     let (dflt, disp) = (default["fraction_scotopic"].as_f64().unwrap(), display["fraction_scotopic"].as_f64().unwrap());
     // 40% of the display window is padding; none of it may count as a scotopic scene.
     assert!(disp >= dflt + 0.3, "the padding counted only with --crop display: {dflt} vs {disp}");
