@@ -66,6 +66,9 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
     let bar = progress(files.len(), "frames");
     let input = args.input.clone();
     let display = op.display;
+    // A frame that cannot be read or mapped ends the job there: the frames before it are finished and kept (a
+    // shorter video, as after Ctrl-C), and the error says how many were written.
+    let mut failure: Option<anyhow::Error> = None;
     let written = std::thread::scope(|s| -> Result<usize> {
         let (frames_tx, frames_rx) = sync_channel::<Result<Frame>>(2);
         // `None` closes the output; a writer whose channel closes without it abandons a video (an error upstream).
@@ -105,10 +108,17 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
             if crate::interrupt::requested() {
                 break; // the frames so far are finished and kept (a shorter video)
             }
-            let frame = frame?;
             let t = i as f64 / args.fps;
-            started.push_back(i);
-            let done = adapter.submit_owned(frame, t).with_context(|| format!("{}", files[i].display()))?;
+            let done = match frame.and_then(|f| {
+                started.push_back(i);
+                adapter.submit_owned(f, t).with_context(|| format!("{}", files[i].display()))
+            }) {
+                Ok(done) => done,
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            };
             if let Some(display) = done {
                 let index = started.pop_front().expect("a frame started for each done");
                 if out_tx.send(Some((index + 1, display))).is_err() {
@@ -129,6 +139,10 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
         writer.join().expect("the writer thread does not panic")
     })?;
     bar.finish_and_clear();
+    if let Some(e) = failure {
+        let total = crate::frames::count(files.len());
+        return Err(e.context(format!("{written} of {total} written to {}", args.output.display())));
+    }
     if crate::interrupt::requested() {
         let msg = match written {
             0 => "no frame written".to_string(),

@@ -171,6 +171,29 @@ fn decoded_frames(video: &Path, encoder: &str) -> usize {
 }
 
 #[test]
+fn a_broken_frame_in_a_sequence_keeps_the_video_of_the_frames_before_it() {
+    // Frames 1-4, the third cut short: the video of frames 1 and 2 is finished and kept, the error names the frame
+    // and how many were written, and the exit code is 1.
+    let dir = tempfile::tempdir().unwrap();
+    let whole = std::fs::read(example()).unwrap();
+    for i in 1..=4 {
+        let bytes = if i == 3 { &whole[..whole.len() / 2] } else { &whole[..] };
+        std::fs::write(dir.path().join(format!("f.{i:04}.exr")), bytes).unwrap();
+    }
+    let video = dir.path().join("out.mp4");
+    let pattern = dir.path().join("f.%04d.exr");
+    let o = run(&["sequence", pattern.to_str().unwrap(), "-o", video.to_str().unwrap()]);
+    let err = common::stderr(&o);
+    assert_eq!(code(&o), 1, "{err}");
+    assert!(
+        err.contains("2 of 4 frames written to") && err.contains("f.0003.exr") && err.contains("truncated"),
+        "{err}"
+    );
+    assert_eq!(decoded_frames(&video, "embedded"), 2);
+    assert_eq!(names(dir.path()).iter().filter(|n| n.starts_with('.')).count(), 0, "no temporary file left");
+}
+
+#[test]
 fn ctrl_c_during_a_sequence_keeps_a_playable_video_of_the_frames_so_far() {
     let ex = example();
     let e = ex.to_str().unwrap();
