@@ -266,13 +266,20 @@ impl StaticOperator {
             return display::PictureKey::PAPER;
         }
         let floor = local::LUMINANCE_FLOOR;
-        let (sum_y, sum_s, count) = scene.pixels().iter().filter(|p| colour::photopic(**p) > 0.0).fold(
-            (0.0f64, 0.0f64, 0usize),
-            |(a, b, n), &p| {
-                let ln = |v: f32| f64::from(fastmath::ln(v.max(floor)));
-                (a + ln(colour::photopic(p)), b + ln(colour::scotopic(p)), n + 1)
-            },
-        );
+        // Sums per fixed chunk in parallel, then over the chunks in order: the same for any thread count.
+        let chunks = schedule::chunk_folds(scene.pixels(), |chunk| {
+            chunk.iter().fold((0.0f64, 0.0f64, 0usize), |(a, b, n), &p| {
+                let y = colour::photopic(p);
+                if y > 0.0 {
+                    let ln = |v: f32| f64::from(fastmath::ln(v.max(floor)));
+                    (a + ln(y), b + ln(colour::scotopic(p)), n + 1)
+                } else {
+                    (a, b, n)
+                }
+            })
+        });
+        let (sum_y, sum_s, count) =
+            chunks.iter().fold((0.0f64, 0.0f64, 0usize), |(a, b, n), &(y, s, c)| (a + y, b + s, n + c));
         let n = count.max(1) as f64;
         let (key_cone, key_rod) = (((sum_y / n).exp() as f32).max(floor), ((sum_s / n).exp() as f32).max(floor));
         let [sigma_cone, sigma_rod, mes] = self.adapted(key_cone, key_rod);

@@ -14,8 +14,14 @@ pub fn for_each_row<T: Send>(out: &mut [T], width: usize, f: impl Fn(usize, &mut
     out.par_chunks_mut(width.max(1)).enumerate().for_each(|(y, row)| f(y, row));
 }
 
-/// Elements per parallel task of [`bounds`].
+/// Elements per parallel task of [`bounds`] and [`chunk_folds`].
 const CHUNK: usize = 1 << 14;
+
+/// `fold` over fixed chunks of `items` in parallel, one result per chunk in order: the caller combines them in that
+/// order, so a sum is the same for any thread count (the chunks do not depend on the threads).
+pub fn chunk_folds<T: Sync, S: Send>(items: &[T], fold: impl Fn(&[T]) -> S + Sync) -> Vec<S> {
+    items.par_chunks(CHUNK).map(|chunk| fold(chunk)).collect()
+}
 
 /// The least and the greatest of `values` in parallel, NaN ignored (`(f32::MAX, f32::MIN)` when there is none).
 /// Each task keeps eight running bounds, which the compiler turns into vector minima and maxima (an element-by-element
