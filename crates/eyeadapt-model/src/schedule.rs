@@ -20,7 +20,7 @@ const CHUNK: usize = 1 << 14;
 /// `fold` over fixed chunks of `items` in parallel, one result per chunk in order: the caller combines them in that
 /// order, so a sum is the same for any thread count (the chunks do not depend on the threads).
 pub fn chunk_folds<T: Sync, S: Send>(items: &[T], fold: impl Fn(&[T]) -> S + Sync) -> Vec<S> {
-    items.par_chunks(CHUNK).map(|chunk| fold(chunk)).collect()
+    items.par_chunks(CHUNK).map(&fold).collect()
 }
 
 /// The least and the greatest of `values` in parallel, NaN ignored (`(f32::MAX, f32::MIN)` when there is none).
