@@ -12,7 +12,7 @@
 //! timestamps, not their count: with the scene constant between frames, the frame at `t` does not depend on how many
 //! frames came before it.
 
-use crate::display::{display_pixel_tinted, paper_base, stage_gain, PictureKey};
+use crate::display::PictureKey;
 use crate::filter::AdaptationFilter;
 use crate::frame::{Frame, Plane};
 use crate::local::{self, AdaptationMaps};
@@ -377,7 +377,7 @@ impl<'f> Adapter<'f> {
             },
         };
         let (op, course) = (self.operator, self.course);
-        let (sigma_disp, rod_rgb) = (op.display.sigma(), op.rod_colour());
+        let shown = op.frame_display(&key);
         let (cone, rod) = (maps.cone.values(), maps.rod.values());
         let mut display = scene;
         // Each pixel's targets (Eq. 4, 11) are computed a row at a time ([`row_targets`]), not stored for the frame:
@@ -398,11 +398,8 @@ impl<'f> Adapter<'f> {
                 for (((p, c), target), (&ia_cone, &ia_rod)) in pixel {
                     let sigma_cone = c[0].update(target[0], t, change, System::Cone, &op.cone, course);
                     let sigma_rod = c[1].update(target[1], t, change, System::Rod, &op.rod, course);
-                    let y_rod = colour::scotopic(*p);
-                    let shown = display_pixel_tinted(*p, y_rod, sigma_cone, sigma_rod, target[2], sigma_disp, rod_rgb);
-                    let base = paper_base(ia_cone, ia_rod, sigma_cone, sigma_rod, target[2], sigma_disp);
-                    let gain = stage_gain(base, colour::photopic(shown), &key);
-                    *p = shown.map(|v| v * gain);
+                    let (ia, sigma) = ([ia_cone, ia_rod], [sigma_cone, sigma_rod]);
+                    *p = shown.pixel(*p, colour::scotopic(*p), ia, sigma, target[2]);
                 }
             },
         );

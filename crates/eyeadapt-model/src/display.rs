@@ -346,6 +346,34 @@ pub fn display_pixel_tinted(
     std::array::from_fn(|i| rgb[i] * cone_gain + rod * rod_rgb[i])
 }
 
+/// How one frame is shown: `sigma_disp`, the colour of the rods' light and the picture's key, the constants of
+/// [`FrameDisplay::pixel`] (the operator's and the adapter's, [`crate::StaticOperator::frame_display`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameDisplay {
+    /// `sigma_disp` (Eq. 4 at `L_da`, text after Eq. 13).
+    pub sigma_disp: f32,
+    /// The colour of the rods' light ([`display_pixel_tinted`]).
+    pub rod_rgb: [f32; 3],
+    /// The display stage's key ([`PictureKey::PAPER`]: none).
+    pub key: PictureKey,
+}
+
+impl FrameDisplay {
+    /// One pixel, scene (cd/m²) to display luminance (cd/m²): Eq. (12), (13) and the colour rule
+    /// ([`display_pixel_tinted`]), then the display stage ([`stage_gain`] of the pixel's [`paper_base`]), given its
+    /// adaptation luminances `ia` and half-saturations `sigma` (cones, rods) and its mesopic factor `mes`.
+    #[inline]
+    pub fn pixel(&self, rgb: [f32; 3], y_rod: f32, ia: [f32; 2], sigma: [f32; 2], mes: f32) -> [f32; 3] {
+        let shown = display_pixel_tinted(rgb, y_rod, sigma[0], sigma[1], mes, self.sigma_disp, self.rod_rgb);
+        if self.key.white == 0.0 {
+            return shown;
+        }
+        let base = paper_base(ia[0], ia[1], sigma[0], sigma[1], mes, self.sigma_disp);
+        let gain = stage_gain(base, colour::photopic(shown), &self.key);
+        shown.map(|c| c * gain)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -228,6 +228,12 @@ impl StaticOperator {
         })
     }
 
+    /// How a frame whose scene has `key` ([`StaticOperator::picture_key`]) is shown: `sigma_disp`, the rods' colour
+    /// and the key, for [`display::FrameDisplay::pixel`].
+    pub fn frame_display(&self, key: &display::PictureKey) -> display::FrameDisplay {
+        display::FrameDisplay { sigma_disp: self.display.sigma(), rod_rgb: self.rod_colour(), key: *key }
+    }
+
     /// The colour of the rods' light (linear RGB of luminance 1): blue with `blue_shift` ([`blueshift::rod_rgb`]),
     /// else achromatic, `[1, 1, 1]`, as in the paper.
     pub fn rod_colour(&self) -> [f32; 3] {
@@ -290,8 +296,7 @@ impl StaticOperator {
     /// Eq. (4), (5), (11), (12), (13) and the display stage for every pixel, given the adaptation maps and the
     /// scene's key ([`StaticOperator::picture_key`]): the scene (cd/m²) becomes display luminance (cd/m²) in place.
     pub fn respond_in_place(&self, frame: &mut Frame, adaptation: &AdaptationMaps, key: &display::PictureKey) {
-        let key = *key;
-        let (sigma_disp, rod_rgb) = (self.display.sigma(), self.rod_colour());
+        let shown = self.frame_display(key);
         let (cone, rod) = (adaptation.cone.values(), adaptation.rod.values());
         let (w, op) = (frame.width(), *self);
         // `move`: the constants are the closure's own copies, kept in registers (loads through a captured reference
@@ -300,18 +305,7 @@ impl StaticOperator {
             let at = y * w..(y + 1) * w;
             for (p, (&ia_cone, &ia_rod)) in row.iter_mut().zip(cone[at.clone()].iter().zip(&rod[at])) {
                 let [sigma_cone, sigma_rod, mes] = op.adapted(ia_cone, ia_rod);
-                let shown = display::display_pixel_tinted(
-                    *p,
-                    colour::scotopic(*p),
-                    sigma_cone,
-                    sigma_rod,
-                    mes,
-                    sigma_disp,
-                    rod_rgb,
-                );
-                let base = display::paper_base(ia_cone, ia_rod, sigma_cone, sigma_rod, mes, sigma_disp);
-                let gain = display::stage_gain(base, colour::photopic(shown), &key);
-                *p = shown.map(|c| c * gain);
+                *p = shown.pixel(*p, colour::scotopic(*p), [ia_cone, ia_rod], [sigma_cone, sigma_rod], mes);
             }
         });
     }
