@@ -208,21 +208,9 @@ pub struct SimulateArgs {
     /// Scale the scene so that its log-average luminance is L cd/m².
     #[arg(long, value_name = "L", allow_negative_numbers = true)]
     pub scene_luminance: Option<f32>,
-    /// OpenEXR: the layer to read of the scene and of a --before file (as `map --layer`).
-    #[arg(long, value_name = "NAME")]
-    pub layer: Option<String>,
-    /// OpenEXR: the part of `--scene` to read, by name (as `map --part`).
-    #[arg(long, value_name = "NAME")]
-    pub part: Option<String>,
-    /// OpenEXR: the view of `--scene` to read, by name (as `map --view`).
-    #[arg(long, value_name = "NAME")]
-    pub view: Option<String>,
-    /// OpenEXR: cover the display window of `--scene` or its data window only (as `map --crop`) [default: display].
-    #[arg(long, value_enum)]
-    pub crop: Option<CropArg>,
-    /// Largest image accepted, in samples (as `map --max-pixels`).
-    #[arg(long, value_name = "N", default_value_t = eyeadapt_io::DEFAULT_MAX_SAMPLES, allow_negative_numbers = true)]
-    pub max_pixels: u64,
+    /// What to read of the scene and of a `--before` file, and the size limit (as for `map`).
+    #[command(flatten)]
+    pub select: SelectArgs,
     /// Times after the change to render.
     #[arg(long, value_name = "LIST", value_parser = times, allow_hyphen_values = true, default_value = "1s,3s,6s,12s,1m,2m,4m,16m")]
     pub at: Times,
@@ -289,6 +277,15 @@ pub struct InputArgs {
     /// Scale so that the scene's log-average luminance is L cd/m² (overrides file metadata).
     #[arg(long, value_name = "L", allow_negative_numbers = true)]
     pub scene_luminance: Option<f32>,
+    /// What to read of each file, and the size limit.
+    #[command(flatten)]
+    pub select: SelectArgs,
+}
+
+/// What to read of a file (an OpenEXR part, view, layer and window) and the largest image accepted: `map`'s,
+/// `sequence`'s, `info`'s and `simulate`'s (for its scene and a `--before` file).
+#[derive(Args, Debug, Clone)]
+pub struct SelectArgs {
     /// OpenEXR: the part to read, by name (default: the first part with RGB or Y channels).
     #[arg(long, value_name = "NAME")]
     pub part: Option<String>,
@@ -311,19 +308,32 @@ pub struct InputArgs {
     pub max_pixels: u64,
 }
 
+impl Default for SelectArgs {
+    fn default() -> Self {
+        Self { part: None, view: None, layer: None, crop: None, max_pixels: eyeadapt_io::DEFAULT_MAX_SAMPLES }
+    }
+}
+
+impl SelectArgs {
+    /// Reader options.
+    pub fn read_options(&self) -> eyeadapt_io::ReadOptions {
+        eyeadapt_io::ReadOptions {
+            part: self.part.clone(),
+            view: self.view.clone(),
+            layer: self.layer.clone(),
+            crop: match self.crop {
+                None | Some(CropArg::Display) => eyeadapt_io::Crop::Display,
+                Some(CropArg::Data) => eyeadapt_io::Crop::Data,
+            },
+            limits: eyeadapt_io::Limits { max_samples: self.max_pixels },
+        }
+    }
+}
+
 impl InputArgs {
     /// One file with this calibration and the defaults for the rest.
     pub fn single(path: &std::path::Path, scale: Option<f32>, scene_luminance: Option<f32>) -> Self {
-        Self {
-            inputs: vec![path.to_owned()],
-            scale,
-            scene_luminance,
-            part: None,
-            view: None,
-            layer: None,
-            crop: None,
-            max_pixels: eyeadapt_io::DEFAULT_MAX_SAMPLES,
-        }
+        Self { inputs: vec![path.to_owned()], scale, scene_luminance, select: SelectArgs::default() }
     }
 
     /// The user's calibration, checked as the library checks it: a usage error before any file is read.
@@ -344,16 +354,7 @@ impl InputArgs {
 
     /// Reader options.
     pub fn read_options(&self) -> eyeadapt_io::ReadOptions {
-        eyeadapt_io::ReadOptions {
-            part: self.part.clone(),
-            view: self.view.clone(),
-            layer: self.layer.clone(),
-            crop: match self.crop {
-                None | Some(CropArg::Display) => eyeadapt_io::Crop::Display,
-                Some(CropArg::Data) => eyeadapt_io::Crop::Data,
-            },
-            limits: eyeadapt_io::Limits { max_samples: self.max_pixels },
-        }
+        self.select.read_options()
     }
 }
 

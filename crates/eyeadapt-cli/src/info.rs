@@ -69,7 +69,8 @@ struct Report {
 fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
     // Statistics of the pixels the file holds: the data window, unless the display window is asked for (its
     // padding is black, not a scene).
-    let input = InputArgs { crop: Some(args.input.crop.unwrap_or(CropArg::Data)), ..args.input.clone() };
+    let mut input = args.input.clone();
+    input.select.crop = Some(args.input.select.crop.unwrap_or(CropArg::Data));
     let s = scene::load(path, &input)?;
     let mut y: Vec<f32> = s.frame.pixels().iter().map(|&p| colour::photopic(p).max(0.0)).collect();
     y.sort_unstable_by(f32::total_cmp);
@@ -88,7 +89,7 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
     let win = |w: eyeadapt_io::exr::Window| [w.0.into(), w.1.into(), w.2 as i64, w.3 as i64];
     let info = &s.info;
     // The picture `map` writes: the display window unless `--crop data` (its default, not the statistics').
-    let shown_crop = args.input.crop.unwrap_or(CropArg::Display);
+    let shown_crop = args.input.select.crop.unwrap_or(CropArg::Display);
     let (width, height, picture_window) = match (info.windows, shown_crop) {
         (Some((_, display)), CropArg::Display) => (display.2, display.3, Some("display")),
         (Some(_), CropArg::Data) => (s.frame.width(), s.frame.height(), Some("data")),
@@ -130,7 +131,7 @@ fn report(path: &Path, args: &InfoArgs) -> anyhow::Result<Report> {
         fraction_photopic: frac(&|v| v >= hi),
         replaced_samples: info.sanitized.total(),
         repair: if info.sanitized.is_clean() { String::new() } else { sanitized_text(&info.sanitized) },
-        statistics_window: match input.crop {
+        statistics_window: match input.select.crop {
             Some(CropArg::Display) => "display",
             _ => "data",
         },
@@ -207,7 +208,7 @@ fn text(r: &Report) -> String {
     lines.join("\n") + "\n"
 }
 
-/// What `info --json` says of `path` read as `input` says (statistics over the data window unless `input.crop` is
+/// What `info --json` says of `path` read as `input` says (statistics over the data window unless `input.select.crop` is
 /// display): one JSON object, its numbers written as `info --json` writes them.
 pub fn json(path: &Path, input: &InputArgs) -> anyhow::Result<String> {
     input.checked_calibration()?;

@@ -15,14 +15,7 @@ use eyeadapt_model::{Adapter, Frame, StaticOperator};
 use std::path::{Path, PathBuf};
 
 fn scene_input(args: &SimulateArgs) -> InputArgs {
-    InputArgs {
-        part: args.part.clone(),
-        view: args.view.clone(),
-        layer: args.layer.clone(),
-        crop: args.crop,
-        max_pixels: args.max_pixels,
-        ..InputArgs::single(&args.scene, args.scale, args.scene_luminance)
-    }
+    InputArgs { select: args.select.clone(), ..InputArgs::single(&args.scene, args.scale, args.scene_luminance) }
 }
 
 /// What the eye saw before the light changed: `before`, with its file loaded as `before_frame`.

@@ -11,7 +11,7 @@ mod errors;
 
 use arrays::{frame_from, frame_to_numpy, owned, plane_to_numpy, scene_from};
 use clap::{Parser, ValueEnum};
-use eyeadapt_cli::args::{CropArg, DeviceArg, InputArgs, ModelArgs, TimeCourseArg};
+use eyeadapt_cli::args::{CropArg, DeviceArg, InputArgs, ModelArgs, SelectArgs, TimeCourseArg};
 use eyeadapt_cli::device::{Devices, Mapper};
 use eyeadapt_model::adapter::PreAdaptation;
 use eyeadapt_model::display::DEFAULT_ADAPTATION;
@@ -223,7 +223,8 @@ fn read(
         return Err(PyValueError::new_err("give scale or scene_luminance, not both"));
     }
     let crop = crop.map(|c| choice::<CropArg>("crop", c)).transpose()?;
-    let input = InputArgs { inputs: vec![path.clone()], scale, scene_luminance, part, view, layer, crop, max_pixels };
+    let select = SelectArgs { part, view, layer, crop, max_pixels };
+    let input = InputArgs { inputs: vec![path.clone()], scale, scene_luminance, select };
     input.checked_calibration().map_err(|e| PyValueError::new_err(e.to_string()))?;
     let (image, calibration) = py.detach(|| eyeadapt_cli::read(&path, &input)).map_err(errors::to_py)?;
     Ok(Image {
