@@ -139,15 +139,12 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
         writer.join().expect("the writer thread does not panic")
     })?;
     bar.finish_and_clear();
+    let so_far = || format!("{written} of {} written to {}", crate::frames::count(files.len()), args.output.display());
     if let Some(e) = failure {
-        let total = crate::frames::count(files.len());
-        return Err(e.context(format!("{written} of {total} written to {}", args.output.display())));
+        return Err(e.context(so_far()));
     }
     if crate::interrupt::requested() {
-        let msg = match written {
-            0 => "no frame written".to_string(),
-            n => format!("{n} of {} written to {}", crate::frames::count(files.len()), args.output.display()),
-        };
+        let msg = if written == 0 { "no frame written".to_string() } else { so_far() };
         return Err(crate::interrupt::Interrupted(msg).into());
     }
     Ok(written)
