@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's and docs' comparison pictures: the bundled desk at its own calibration (a log-average of 47 cd/m²), in
 # daylight (--scene-luminance 5000) and at night (0.05): a plain exposure, --display paper, the default, and Luminance
-# HDR's mantiuk06 (which knows no absolute luminance: the same picture at every level). Writes docs/desk-eyeadapt.png
+# HDR's mantiuk06 (which knows no absolute luminance: the same picture at every level); in daylight --display anchored
+# where the plain exposure (the same at every level) would be. Writes docs/desk-eyeadapt.png
 # and docs/display-stage.png.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,12 +25,13 @@ for when in day daylight night; do
     $BIN map examples/desk.exr -o "$WORK/$when-paper.png" --display paper "${extra[@]}"
     $BIN map examples/desk.exr -o "$WORK/$when-adapted.png" "${extra[@]}"
 done
+$BIN map examples/desk.exr -o "$WORK/daylight-anchored.png" --display anchored --scene-luminance 5000
 label() { convert "$1" -resize 320x -gravity south -background white -splice 0x26 -pointsize 18 -annotate +0+4 "$2" "$3"; }
 label "$WORK/plain.png" "plain exposure" "$WORK/a.png"
 label "$WORK/day-paper.png" "--display paper" "$WORK/b.png"
 label "$WORK/day-adapted.png" "default" "$WORK/c.png"
 label "$WORK/mantiuk06.png" "mantiuk06" "$WORK/d.png"
-label "$WORK/plain.png" "plain exposure" "$WORK/i.png"
+label "$WORK/daylight-anchored.png" "--display anchored, 5000 cd/m²" "$WORK/i.png"
 label "$WORK/daylight-paper.png" "--display paper, 5000 cd/m²" "$WORK/j.png"
 label "$WORK/daylight-adapted.png" "default, 5000 cd/m²" "$WORK/k.png"
 label "$WORK/mantiuk06.png" "mantiuk06" "$WORK/l.png"

@@ -411,6 +411,8 @@ impl HdrArg {
 pub enum StageArg {
     /// The display's viewer adapted to the picture: the base around the scene's key, towards the display's white.
     Adapted,
+    /// As adapted, lowered where the scene's brightest 2% would show above the shoulder's knee (daylight scenes).
+    Anchored,
     /// The printed chain alone (Eq. 12-13 with one global sigma_disp; betas 5.83 cones, 2.0 rods).
     Paper,
 }
@@ -420,6 +422,7 @@ impl StageArg {
     pub fn stage(self) -> Stage {
         match self {
             StageArg::Adapted => Stage::Adapted,
+            StageArg::Anchored => Stage::Anchored,
             StageArg::Paper => Stage::Paper,
         }
     }

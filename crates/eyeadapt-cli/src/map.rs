@@ -380,6 +380,10 @@ pub fn run(args: &MapArgs, verbose: u8, overwrite: bool) -> Result<usize> {
 fn stage_text(stage: eyeadapt_model::display::Stage) -> &'static str {
     match stage {
         eyeadapt_model::display::Stage::Paper => "paper (Eq. 12-13 alone, betas 5.83 cones / 2.0 rods)",
+        eyeadapt_model::display::Stage::Anchored => {
+            "anchored (the display's viewer adapted to the picture, its brightest 2% at most at the shoulder's knee: \
+              daylight scenes out of the shoulder; the default is adapted)"
+        }
         _ => {
             "adapted (the default: the display's viewer adapted to the picture, so dark regions read dark and \
               night is dark; --display paper for the printed chain)"

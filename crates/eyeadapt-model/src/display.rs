@@ -73,6 +73,12 @@ pub enum Stage {
     /// ([`stage_gain`]); betas 2.0 for cones and 5.83 for rods.
     #[default]
     Adapted,
+    /// [`Stage::Adapted`] anchored to the display's white (the highest-luminance rule of Gilchrist et al. 1999):
+    /// where the adapted stage would show the scene's brightest 2% ([`crate::scene_key::HIGHLIGHT_SHARE`]) above the
+    /// shoulder's knee, the whole picture is lowered until they sit at the knee; a dimmer picture is left as it is.
+    /// For daylight scenes, which the adapted stage shows with a third of their pixels in the shoulder
+    /// (docs/model.md §13, "Daylight").
+    Anchored,
     /// The printed chain alone: Eq. (12)-(13) with one global `sigma_disp`, betas 5.83 for cones and 2.0 for rods.
     Paper,
 }
@@ -81,7 +87,7 @@ impl Stage {
     /// The cones and rods (Eq. 4) this stage's chain uses: which beta is whose (docs/model.md §4).
     pub fn receptors(self) -> [Receptor; 2] {
         match self {
-            Stage::Adapted => [Receptor::CONE, Receptor::ROD],
+            Stage::Adapted | Stage::Anchored => [Receptor::CONE, Receptor::ROD],
             Stage::Paper => [Receptor::CONE_PRINTED, Receptor::ROD_PRINTED],
         }
     }
@@ -188,14 +194,24 @@ impl Display {
         self.stage.receptors()[0].half_saturation(self.adaptation)
     }
 
-    /// The display stage's constants for a picture whose paper display luminance of a uniform field at the scene's
-    /// key is `paper` cd/m² ([`crate::StaticOperator::picture_key`]).
-    pub fn key(&self, paper: f32) -> PictureKey {
+    /// The display stage's constants for a picture whose paper display luminance (Eq. 12-13) of a uniform field at
+    /// the scene's key is `paper` cd/m², and of one at the scene's highlights ([`crate::scene_key::SceneLight::
+    /// highlight`]) `paper_high` ([`crate::StaticOperator::picture_key`]).
+    pub fn key(&self, paper: f32, paper_high: f32) -> PictureKey {
+        let paper = paper.max(f32::MIN_POSITIVE);
+        let white = STAGE_WHITE * self.peak;
         match self.stage {
             Stage::Paper => PictureKey::PAPER,
-            Stage::Adapted => {
-                let paper = paper.max(f32::MIN_POSITIVE);
-                PictureKey { paper, gain: STAGE_KEY_GAIN, white: STAGE_WHITE * self.peak }
+            Stage::Adapted => PictureKey { paper, gain: STAGE_KEY_GAIN, white },
+            Stage::Anchored => {
+                // A uniform field at the highlights shows at `X = gain * r^3 * paper` before the saturation
+                // ([`stage_gain`] with `r = paper_high / paper`), and the saturation `X W / (X + W)` reaches the knee
+                // `k * peak` at `X = k peak W / (W - k peak)`: the gain that puts the one at the other, if lower.
+                let r = paper_high.max(paper) / paper;
+                let high = STAGE_KEY_GAIN * r * r * r * paper;
+                let knee = self.knee * self.peak;
+                let at_knee = knee * white / (white - knee);
+                PictureKey { paper, gain: STAGE_KEY_GAIN * (at_knee / high).min(1.0), white }
             }
         }
     }
@@ -472,7 +488,7 @@ mod tests {
         // Key shown by the paper at 40 cd/m², gain 0.6, W = 100. A pixel at the key (base 40, y 40): r = 1, e = 0.6,
         // gain 0.6 * 100 / (24 + 100) = 0.483871. Base 4 (r = 0.1), y 4: e = 0.006, 0.6 / 100.024 = 0.0059986.
         // Base 400 (r = 10), y 400: e = 60, 6000 / 24100 = 0.248963. Base 40 with detail, y 80: 60 / 148 = 0.405405.
-        let key = Display::default().key(40.0);
+        let key = Display::default().key(40.0, 40.0);
         assert_eq!((key.paper, key.gain, key.white), (40.0, 0.6, 100.0));
         for (base, y, gain) in
             [(40.0, 40.0, 0.483_871), (4.0, 4.0, 0.005_998_6), (400.0, 400.0, 0.248_963), (40.0, 80.0, 0.405_405)]
@@ -481,7 +497,7 @@ mod tests {
             assert!((g / gain - 1.0).abs() < 1e-4, "{base}, {y}: {g}");
         }
         // The printed chain has no stage: every gain is 1 exactly.
-        let paper = Display { stage: Stage::Paper, ..Display::default() }.key(40.0);
+        let paper = Display { stage: Stage::Paper, ..Display::default() }.key(40.0, 40.0);
         assert_eq!(paper, PictureKey::PAPER);
         assert!([1e-9, 0.3, 40.0, 1e9].iter().all(|&b| stage_gain(b, b, &paper) == 1.0));
     }

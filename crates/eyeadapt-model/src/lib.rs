@@ -53,6 +53,7 @@ pub mod mesopic;
 pub mod operator;
 pub mod photoreceptor;
 pub mod pyramid;
+pub mod scene_key;
 pub mod schedule;
 pub mod seen;
 pub mod temporal;

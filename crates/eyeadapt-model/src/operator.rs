@@ -26,6 +26,7 @@ use crate::glare::{self, Glare};
 use crate::local::{self, AdaptationMaps, SpatialSigma, SIGMA_G_RELATIVE};
 use crate::mesopic::mesopic_factor_log10;
 use crate::photoreceptor::Receptor;
+use crate::scene_key::SceneLight;
 use crate::{acuity, blueshift, colour, fastmath, schedule, ModelError};
 
 /// The parameters of the static operator; `Default` is the paper's model with the decisions of docs/model.md.
@@ -287,32 +288,37 @@ impl StaticOperator {
     }
 
     /// The display stage's constants for `scene` (cd/m²; docs/model.md §13): the scene's key, the log-averages of
-    /// its photopic and scotopic luminance over the pixels that have light, shown by the paper's chain
-    /// (Eq. 4, 11-13) as a uniform field to an eye adapted to it.
+    /// its photopic and scotopic luminance over the pixels that have light, and its highlights (the brightest 2%,
+    /// for [`display::Stage::Anchored`]), each shown by the paper's chain (Eq. 4, 11-13) as a uniform field to an
+    /// eye adapted to it.
     pub fn picture_key(&self, scene: &Frame) -> display::PictureKey {
         if self.display.stage == display::Stage::Paper {
             return display::PictureKey::PAPER;
         }
         let floor = local::LUMINANCE_FLOOR;
-        // Sums per fixed chunk in parallel, then over the chunks in order: the same for any thread count.
+        // Sums and histograms per fixed chunk in parallel, then over the chunks in order: the same for any thread
+        // count.
         let chunks = schedule::chunk_folds(scene.pixels(), |chunk| {
-            chunk.iter().fold((0.0f64, 0.0f64, 0usize), |(a, b, n), &p| {
+            let mut light = SceneLight::default();
+            for &p in chunk {
                 let y = colour::photopic(p);
                 if y > 0.0 {
-                    let ln = |v: f32| f64::from(fastmath::ln(v.max(floor)));
-                    (a + ln(y), b + ln(colour::scotopic(p)), n + 1)
-                } else {
-                    (a, b, n)
+                    let ln_y = fastmath::ln(y.max(floor));
+                    light.add(ln_y, fastmath::ln(colour::scotopic(p).max(floor)));
                 }
-            })
+            }
+            light
         });
-        let (sum_y, sum_s, count) =
-            chunks.iter().fold((0.0f64, 0.0f64, 0usize), |(a, b, n), &(y, s, c)| (a + y, b + s, n + c));
-        let n = count.max(1) as f64;
-        let (key_cone, key_rod) = (((sum_y / n).exp() as f32).max(floor), ((sum_s / n).exp() as f32).max(floor));
-        let [sigma_cone, sigma_rod, mes] = self.adapted(key_cone, key_rod);
-        let paper = display::paper_base(key_cone, key_rod, sigma_cone, sigma_rod, mes, self.display.sigma());
-        self.display.key(paper)
+        let light = chunks.into_iter().fold(SceneLight::default(), SceneLight::merge);
+        let (key_cone, key_rod) = light.key(floor);
+        let shown = |cone: f32, rod: f32| {
+            let [sigma_cone, sigma_rod, mes] = self.adapted(cone, rod);
+            display::paper_base(cone, rod, sigma_cone, sigma_rod, mes, self.display.sigma())
+        };
+        let high_cone = light.highlight().max(key_cone);
+        let paper = shown(key_cone, key_rod);
+        let paper_high = shown(high_cone, key_rod * high_cone / key_cone);
+        self.display.key(paper, paper_high)
     }
 
     /// Eq. (4), (5), (11), (12), (13) and the display stage for every pixel, given the adaptation maps and the
@@ -409,6 +415,63 @@ mod tests {
         assert!(ratio(&a, 48) > 1.0 && ratio(&a, 48) < ratio(&p, 48), "bright: {} vs {}", ratio(&a, 48), ratio(&p, 48));
         let contrast = |v: &[f32]| at(v, 48, 8) / at(v, 8, 8);
         assert!(contrast(&a) > 3.0 * contrast(&p), "{} vs {}", contrast(&a), contrast(&p));
+    }
+
+    /// A textured scene at a log-average of `level` cd/m²: 96% of it in a 30% texture around 1, 4% (its
+    /// highlights) 30 times brighter, in blocks of 8x8 so that each is a region of its own to the filter.
+    fn textured_scene(level: f32) -> Frame {
+        let (w, h) = (80, 80);
+        let pixels: Vec<[f32; 3]> = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let block = (x / 8) + 10 * (y / 8);
+                let l = if block % 25 == 7 { 30.0 } else { 1.0 + 0.3 * ((block * 7) % 5) as f32 / 4.0 };
+                [l; 3]
+            })
+            .collect();
+        let frame = Frame::new(w, h, pixels).unwrap();
+        let log_average = (frame.pixels().iter().map(|p| p[1].ln()).sum::<f32>() / (w * h) as f32).exp();
+        let scale = level / log_average;
+        Frame::new(w, h, frame.pixels().iter().map(|p| p.map(|c| c * scale)).collect()).unwrap()
+    }
+
+    #[test]
+    fn the_anchored_stage_keeps_daylight_below_the_knee_and_leaves_dim_scenes_alone() {
+        // docs/model.md §13, "Daylight": at a log-average of 5000 cd/m² the adapted stage shows this scene's texture
+        // near the knee and its highlights above it; anchored, only the brightest 1.5% (here none of the texture)
+        // lies above the knee, and the texture still shows brighter than the same scene at 10 cd/m².
+        let anchored = StaticOperator::for_display(Display { stage: display::Stage::Anchored, ..Display::default() });
+        let adapted = StaticOperator::default();
+        let above_knee = |op: &StaticOperator, scene: &Frame| {
+            let knee = op.display.knee * op.display.peak;
+            let m = op.map(scene, &Exact).unwrap();
+            m.display.pixels().iter().filter(|p| colour::photopic(**p) > knee).count() as f32 / 6400.0
+        };
+        let mean = |op: &StaticOperator, scene: &Frame| {
+            op.map(scene, &Exact).unwrap().display.pixels().iter().map(|p| colour::photopic(*p)).sum::<f32>() / 6400.0
+        };
+        let day = textured_scene(5000.0);
+        assert!(above_knee(&adapted, &day) > 0.03, "adapted: {}", above_knee(&adapted, &day));
+        assert!(above_knee(&anchored, &day) < 0.015, "anchored: {}", above_knee(&anchored, &day));
+        assert!(mean(&anchored, &day) < mean(&adapted, &day));
+        // Dim scenes, whose highlights show below the knee anyway, are left exactly as the adapted stage shows them
+        // (this one's highlights, 30 times its texture, reach the knee from about 0.1 cd/m²).
+        let same = |scene: &Frame| {
+            let (a, b) = (anchored.map(scene, &Exact).unwrap(), adapted.map(scene, &Exact).unwrap());
+            a.display.pixels().iter().zip(b.display.pixels()).filter(|(p, q)| p != q).count()
+        };
+        for level in [1e-3, 0.01] {
+            assert_eq!(same(&textured_scene(level)), 0, "{level} cd/m²");
+        }
+        // Once anchored a picture keeps its lightness, as the highest-luminance rule says: the same scene at 10 and
+        // at 5000 cd/m² shows alike (measured: mean 8.67 and 8.64 cd/m²; the adapted stage 14.7 and 50.6), within
+        // the highlights' histogram bin (3%), never darker beyond it.
+        let indoors = mean(&anchored, &textured_scene(10.0));
+        assert!((mean(&anchored, &day) / indoors - 1.0).abs() < 0.03, "{} vs {indoors}", mean(&anchored, &day));
+        // A uniform field is its own highlight: the curve of `uniform_fields_under_the_display_stage` is kept.
+        for l in [1e-3, 1.0, 1e3, 1e4] {
+            assert_eq!(same(&Frame::filled(8, 8, [l; 3]).unwrap()), 0, "{l} cd/m²");
+        }
     }
 
     #[test]

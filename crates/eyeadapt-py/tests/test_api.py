@@ -88,7 +88,7 @@ def test_display_stage_is_the_cli_one(data, run_cli, tmp_path):
     image = eyeadapt.read(src)
     scene = image.rgb * image.scale
     assert eyeadapt._eyeadapt.MODEL_DEFAULTS["display"] == "adapted"
-    for stage in ["adapted", "paper"]:
+    for stage in ["adapted", "anchored", "paper"]:
         out = tmp_path / f"{stage}.png"
         run_cli("map", src, "-o", out, "--display", stage)
         np.testing.assert_array_equal(eyeadapt.to_sdr(eyeadapt.tonemap(scene, display=stage)), png_codes(out))

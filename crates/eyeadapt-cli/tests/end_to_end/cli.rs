@@ -69,6 +69,60 @@ fn maps_every_still_of_the_data() {
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
 
+#[test]
+fn daylight_under_the_anchored_stage_keeps_all_but_the_brightest_stills_pixels_below_the_knee() {
+    // docs/model.md §13, "Daylight": every still whose plain exposure spans at least 100:1, scaled to a log-average
+    // of 5000 cd/m², shows under `--display anchored` with less than 2% of its pixels above the shoulder's knee (0.6
+    // of the peak; measured at most 1.5% over ../shared/data, bench/daylight.sh); the default leaves 1.4-44% there.
+    let out = tempfile::tempdir().unwrap();
+    let stills: Vec<PathBuf> = common::distinct_stills()
+        .into_iter()
+        .filter(|p| high_range(&eyeadapt_io::read(p, &Default::default()).unwrap().frame))
+        .collect();
+    assert!(!stills.is_empty());
+    let mut args: Vec<String> = ["map", "--display", "anchored", "--scene-luminance", "5000", "--out-dir"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    args.push(out.path().display().to_string());
+    args.extend(stills.iter().map(|p| p.display().to_string()));
+    let o = Command::new(common::bin()).args(&args).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for still in &stills {
+        let name = still.file_name().unwrap().to_string_lossy().to_string();
+        let stem = still.file_stem().unwrap().to_string_lossy().to_string();
+        let shared = stills.iter().filter(|p| p.file_stem() == still.file_stem()).count() > 1;
+        let img = rgb8(&out.path().join(if shared { format!("{name}.png") } else { format!("{stem}.png") }));
+        let knee = 0.6;
+        let above =
+            img.pixels().filter(|p| display_luminance(p) > knee).count() as f64 / f64::from(img.width() * img.height());
+        assert!(above < 0.02, "{name}: {:.2}% above the knee", 100.0 * above);
+    }
+}
+
+/// A still whose plain exposure spans at least 100:1 (p99 over p1 of its luminance).
+fn high_range(scene: &eyeadapt_model::Frame) -> bool {
+    let mut v: Vec<f64> = scene.pixels().iter().map(|&p| f64::from(eyeadapt_model::colour::photopic(p))).collect();
+    v.sort_by(f64::total_cmp);
+    v[v.len() * 99 / 100] >= 100.0 * v[v.len() / 100]
+}
+
+/// The display luminance of an 8-bit sRGB pixel, as a fraction of the peak.
+fn display_luminance(p: &image::Rgb<u8>) -> f64 {
+    let weights = [0.2126, 0.7152, 0.0722];
+    (0..3).map(|i| weights[i] * srgb_linear(p.0[i])).sum()
+}
+
+/// The sRGB code `c` as a linear value in [0, 1] (IEC 61966-2-1).
+fn srgb_linear(c: u8) -> f64 {
+    let v = f64::from(c) / 255.0;
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// The stills whose scene fills the display's range less than the display stage's aim says, with the reason.
 const VEILED_BY_THEIR_SCENE: [(&str, &str); 1] =
     [("bigFogMap.hdr", "a street in fog: the fog itself veils the darkest percent (cars' shadows) to code 61")];
@@ -80,21 +134,11 @@ fn high_range_reads_dark_and_wide(name: &str, scene: &eyeadapt_model::Frame, img
         v.sort_by(f64::total_cmp);
         (v[v.len() / 100], v[v.len() * 99 / 100])
     };
-    let (lo, hi) =
-        percentiles(scene.pixels().iter().map(|&p| f64::from(eyeadapt_model::colour::photopic(p))).collect());
-    if hi < 100.0 * lo || VEILED_BY_THEIR_SCENE.iter().any(|(n, _)| *n == name) {
+    if !high_range(scene) || VEILED_BY_THEIR_SCENE.iter().any(|(n, _)| *n == name) {
         return;
     }
-    let linear = |c: u8| {
-        let v = f64::from(c) / 255.0;
-        if v <= 0.04045 {
-            v / 12.92
-        } else {
-            ((v + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let shown = img.pixels().map(display_luminance).collect();
     let weights = [0.2126, 0.7152, 0.0722];
-    let shown = img.pixels().map(|p| (0..3).map(|i| weights[i] * linear(p.0[i])).sum::<f64>()).collect();
     let grey = img.pixels().map(|p| (0..3).map(|i| weights[i] * f64::from(p.0[i])).sum::<f64>()).collect();
     let ((d_lo, d_hi), (dark, _)) = (percentiles(shown), percentiles(grey));
     assert!(d_hi >= 20.0 * d_lo, "{name}: display p99/p1 {:.1}", d_hi / d_lo.max(1e-12));

@@ -46,12 +46,14 @@ fn map_on_the_gpu_is_within_one_8bit_step_of_the_cpu() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    // The last at night with the rods' share drawn blue.
+    // At night with the rods' share drawn blue; in daylight anchored to the display's white.
     let night: &[&str] = &["--scene-luminance", "0.05", "--blue-shift"];
+    let daylight: &[&str] = &["--scene-luminance", "5000", "--display", "anchored"];
     for (name, extra) in [
         ("stills/exr/Garden.exr", &[][..]),
         ("stills/rgbe/imagers_image1_128x85.hdr", &[]),
         ("stills/exr/Garden.exr", night),
+        ("stills/exr/Garden.exr", daylight),
     ] {
         let input = common::data(name);
         let (gpu, cpu) = (dir.path().join("gpu.png"), dir.path().join("cpu.png"));

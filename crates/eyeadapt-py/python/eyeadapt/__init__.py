@@ -128,7 +128,8 @@ def tonemap(
     side, or ``sigma_s_px`` pixels; ``sigma_g`` relative to the centre), cones and rods, the mesopic blend and the
     display's inverse response for a viewer adapted to ``display_adaptation`` cd/m² on a display of ``display_peak``
     cd/m² (default 40 and 100: an SDR display), then the display stage, ``--display``'s: ``"adapted"`` (the
-    display's viewer adapted to the picture, docs/model.md §13) or ``"paper"`` (Eq. 12-13 alone). ``hdr="pq"`` or ``"hlg"`` makes it an HDR display, as ``--hdr`` does:
+    display's viewer adapted to the picture, docs/model.md §13), ``"anchored"`` (the same, its brightest 1.5% at most
+    at the shoulder's knee: daylight) or ``"paper"`` (Eq. 12-13 alone). ``hdr="pq"`` or ``"hlg"`` makes it an HDR display, as ``--hdr`` does:
     default peak 1000 and viewer at 80 cd/m²; the result is still working-space (Rec. 709) display luminance, not
     limited to the peak, and ``to_hdr`` turns it into the BT.2020 PQ or HLG codes within the peak
     (``map_file(..., hdr="pq")`` writes the file). ``filter`` is ``"fast"`` (the bilateral grid) or

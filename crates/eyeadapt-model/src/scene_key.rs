@@ -1,0 +1,106 @@
+//! What the display stage takes from a scene (docs/model.md §13): the log-averages of its photopic and scotopic
+//! luminance (the key) and its highlights, a high percentile of its photopic luminance, over the pixels that have
+//! light. Gathered per chunk of pixels and merged in order, so the result is the same for any thread count.
+
+/// Bins of the highlights' histogram per unit of `ln` luminance: a bin is 3% wide.
+const BINS_PER_LN: f32 = 32.0;
+/// The histogram spans `ln` luminance from this ...
+const LN_LOW: f32 = -14.0; // ln 1e-6, the luminance floor
+/// ... over this many units (to `ln` 1.3e7 cd/m², beyond any scene's light).
+const LN_SPAN: f32 = 30.0;
+const BINS: usize = (LN_SPAN * BINS_PER_LN) as usize;
+
+/// The share of the lit pixels above the highlights' luminance: the brightest 1.5%, what the anchored display stage lets
+/// into the shoulder above the display's white (docs/model.md §13).
+pub const HIGHLIGHT_SHARE: f64 = 0.015;
+
+/// Sums of `ln` luminance and a histogram of the photopic one, for a part of a scene or all of it.
+#[derive(Clone, Debug)]
+pub struct SceneLight {
+    /// Pixels counted (those with light).
+    pub count: usize,
+    /// Sum of `ln` photopic luminance (Eq. 6), cd/m².
+    pub sum_cone: f64,
+    /// Sum of `ln` scotopic luminance (Eq. 7).
+    pub sum_rod: f64,
+    histogram: Box<[u32; BINS]>,
+}
+
+impl Default for SceneLight {
+    fn default() -> Self {
+        Self { count: 0, sum_cone: 0.0, sum_rod: 0.0, histogram: Box::new([0; BINS]) }
+    }
+}
+
+impl SceneLight {
+    /// Count a pixel with light, given the `ln` of its photopic and scotopic luminance.
+    #[inline]
+    pub fn add(&mut self, ln_cone: f32, ln_rod: f32) {
+        self.count += 1;
+        self.sum_cone += f64::from(ln_cone);
+        self.sum_rod += f64::from(ln_rod);
+        let bin = ((ln_cone - LN_LOW) * BINS_PER_LN).clamp(0.0, (BINS - 1) as f32) as usize;
+        self.histogram[bin] += 1;
+    }
+
+    /// Both parts together.
+    pub fn merge(mut self, other: SceneLight) -> SceneLight {
+        self.count += other.count;
+        self.sum_cone += other.sum_cone;
+        self.sum_rod += other.sum_rod;
+        self.histogram.iter_mut().zip(other.histogram.iter()).for_each(|(a, b)| *a += b);
+        self
+    }
+
+    /// The log-averages of photopic and scotopic luminance, at least `floor`; 1 cd/m² for a scene without light
+    /// (whose pixels show black whatever the key).
+    pub fn key(&self, floor: f32) -> (f32, f32) {
+        let n = self.count.max(1) as f64;
+        let mean = |sum: f64| ((sum / n).exp() as f32).max(floor);
+        (mean(self.sum_cone), mean(self.sum_rod))
+    }
+
+    /// The photopic luminance above which the brightest [`HIGHLIGHT_SHARE`] of the lit pixels lie: the upper edge of
+    /// the histogram's bin that holds that rank, cd/m² (3% resolution); 0 for a scene without light.
+    pub fn highlight(&self) -> f32 {
+        let rank = (HIGHLIGHT_SHARE * self.count as f64) as u64;
+        let mut above = 0u64;
+        for (bin, &n) in self.histogram.iter().enumerate().rev() {
+            above += u64::from(n);
+            if above > rank {
+                return (LN_LOW + (bin + 1) as f32 / BINS_PER_LN).exp();
+            }
+        }
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_key_is_the_log_average_and_the_highlight_the_brightest_share() {
+        // 100 pixels: 97 at 10 cd/m², 3 at 1000. The key (photopic) is exp((97 ln 10 + 3 ln 1000) / 100) = 10^1.06
+        // = 11.48; the brightest 1.5% (a pixel and a half) lie among the three at 1000, so the highlight is 1000 within a bin.
+        let mut a = SceneLight::default();
+        let mut b = SceneLight::default();
+        for i in 0..100 {
+            let l: f32 = if i < 97 { 10.0 } else { 1000.0 };
+            let part = if i % 2 == 0 { &mut a } else { &mut b };
+            part.add(l.ln(), (2.0 * l).ln());
+        }
+        let all = a.merge(b);
+        let (cone, rod) = all.key(1e-6);
+        assert!((cone - 11.482).abs() < 1e-3 && (rod - 22.964).abs() < 2e-3, "{cone} {rod}");
+        let h = all.highlight();
+        assert!(h >= 1000.0 && h < 1000.0 * (1.0 / BINS_PER_LN).exp() * 1.0001, "{h}");
+    }
+
+    #[test]
+    fn a_scene_without_light_has_no_highlight_and_a_key_of_one() {
+        let none = SceneLight::default();
+        assert_eq!(none.highlight(), 0.0);
+        assert_eq!(none.key(1e-6), (1.0, 1.0));
+    }
+}
