@@ -249,12 +249,17 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<usize> {
 }
 
 /// What the reader found and did, in words: "3 NaN, 0 +Inf, 506 negative samples; 480 pixels desaturated at
-/// constant luminance, 26 filled from their neighbours, 0 left black".
+/// constant luminance, 26 filled from their neighbours, 0 left black", and the dropouts inside light sources filled,
+/// where there are any.
 pub fn sanitized_text(z: &eyeadapt_io::Sanitized) -> String {
     let r = z.repaired;
+    let dropouts = match r.dropouts {
+        0 => String::new(),
+        n => format!("; {n} dropouts inside light sources (4 decades below every neighbour) filled"),
+    };
     format!(
         "{} NaN, {} +Inf (set to the largest finite value), {} negative samples; {} pixels desaturated at constant \
-         luminance, {} filled from their neighbours, {} left black",
+         luminance, {} filled from their neighbours, {} left black{dropouts}",
         z.nan, z.infinite, z.negative, r.desaturated, r.filled, r.blackened
     )
 }

@@ -11,7 +11,6 @@ use eyeadapt_model::calibration;
 use eyeadapt_model::Frame;
 use std::sync::mpsc::sync_channel;
 
-/// Run `sequence`; returns the number of frames written.
 /// Every frame's header, before the first frame is written: each must read, and give the first frame's size. A job
 /// that would stop at frame 500 for a frame of another size stops here instead, with nothing written (damaged pixels
 /// past a good header still end the job where they are, keeping the frames before them).
@@ -33,6 +32,7 @@ fn check_headers(files: &[std::path::PathBuf], options: &eyeadapt_io::ReadOption
     Ok(())
 }
 
+/// Run `sequence`; returns the number of frames written.
 pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
     args.input.checked_calibration()?;
     let files = expand(&args.input.inputs)?;

@@ -10,8 +10,14 @@
 //!    usable about the scene: it becomes the mean of its valid 8-neighbours, grown outwards one ring at a time (at
 //!    most [`MAX_FILL_RINGS`] rings, enough for the rings a codec leaves around a light source); a pixel with no
 //!    valid pixel within that distance becomes black.
+//! 3. A dropout inside a light source: a pixel whose luminance lies more than four decades ([`DROPOUT_DEPTH`])
+//!    below each of its eight neighbours', the least of which is within three decades ([`SOURCE_DEPTH`]) of the
+//!    frame's brightest pixel, becomes the mean of those neighbours. No optical image holds one (a lens spreads a
+//!    source's light over its neighbours); a lossy codec (DWAA/DWAB's quantised blocks) can leave one inside a sun,
+//!    which the local model would adapt to itself and show as a grey speck. Dark pixels in dark regions (the exact
+//!    zeros of renders) are not inside a source and are kept; pixels on the frame's border are not tested.
 //!
-//! Pixels without a negative or NaN channel are never changed.
+//! Other pixels are never changed.
 
 use crate::PIXELS_PER_TASK;
 use eyeadapt_model::colour::photopic as luminance;
@@ -19,6 +25,13 @@ use rayon::prelude::*;
 
 /// How many rings of neighbours a hole is filled from before its pixels become black.
 pub const MAX_FILL_RINGS: usize = 16;
+
+/// A dropout's luminance is below this share of each of its eight neighbours' (step 3: four decades).
+pub const DROPOUT_DEPTH: f32 = 1e-4;
+
+/// ... and the least of those neighbours is at least this share of the frame's brightest pixel's luminance (step 3:
+/// inside a light source, within three decades of the brightest).
+pub const SOURCE_DEPTH: f32 = 1e-3;
 
 /// What [`repair`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -29,6 +42,8 @@ pub struct Repaired {
     pub filled: usize,
     /// Pixels left black: no valid pixel within [`MAX_FILL_RINGS`].
     pub blackened: usize,
+    /// Dropouts inside a light source, filled from their neighbours (step 3).
+    pub dropouts: usize,
 }
 
 /// Whether a pixel needs repair: a negative or NaN channel.
@@ -82,7 +97,48 @@ pub fn repair(pixels: &mut [[f32; 3]], width: usize) -> Repaired {
         );
     let holes_found = holes.len();
     let blackened = fill(pixels, width, holes);
-    Repaired { desaturated, filled: holes_found - blackened, blackened }
+    let dropouts = fill_dropouts(pixels, width);
+    Repaired { desaturated, filled: holes_found - blackened, blackened, dropouts }
+}
+
+/// Step 3: fill the dropouts inside light sources from their eight neighbours; returns how many. The pixels are
+/// valid here (steps 1-2): finite and not negative.
+fn fill_dropouts(pixels: &mut [[f32; 3]], width: usize) -> usize {
+    let height = pixels.len() / width;
+    if width < 3 || height < 3 {
+        return 0;
+    }
+    let brightest = pixels.par_iter().map(|&p| luminance(p)).reduce(|| 0.0, f32::max);
+    let source = brightest * SOURCE_DEPTH;
+    if !(source > 0.0 && source.is_finite()) {
+        return 0;
+    }
+    let frame: &[[f32; 3]] = pixels;
+    let found: Vec<(usize, [f32; 3])> = (1..height - 1)
+        .into_par_iter()
+        .flat_map_iter(|row| {
+            (1..width - 1).filter_map(move |x| {
+                let i = row * width + x;
+                let (y, left) = (luminance(frame[i]), luminance(frame[i - 1]));
+                // Nearly every pixel stops here: its left neighbour is no source, or the pixel is not far below it.
+                if !(left >= source && y < DROPOUT_DEPTH * left) {
+                    return None;
+                }
+                let (mut least, mut sum) = (f32::MAX, [0.0f64; 3]);
+                for j in
+                    [i - width - 1, i - width, i - width + 1, i - 1, i + 1, i + width - 1, i + width, i + width + 1]
+                {
+                    least = least.min(luminance(frame[j]));
+                    (0..3).for_each(|c| sum[c] += f64::from(frame[j][c]));
+                }
+                (least >= source && y < DROPOUT_DEPTH * least).then(|| (i, sum.map(|s| (s / 8.0) as f32)))
+            })
+        })
+        .collect();
+    for &(i, p) in &found {
+        pixels[i] = p;
+    }
+    found.len()
 }
 
 /// Step 2: fill `holes` ring by ring from their valid 8-neighbours; returns how many were left black.
@@ -141,7 +197,7 @@ mod tests {
         let mut pixels = vec![p];
         let r = repair(&mut pixels, 1);
         let q = pixels[0];
-        assert_eq!(r, Repaired { desaturated: 1, filled: 0, blackened: 0 });
+        assert_eq!(r, Repaired { desaturated: 1, filled: 0, blackened: 0, dropouts: 0 });
         assert!((luminance(q) - y).abs() < 1e-5 * y, "luminance kept: {} vs {y}", luminance(q));
         assert!(q[2].abs() < 1e-6, "the lowest channel is 0: {q:?}");
         // Hue kept: the pixel lies on the line from the grey of its luminance through the original colour.
@@ -187,6 +243,30 @@ mod tests {
         let r = repair(&mut pixels, w);
         assert_eq!((r.filled, r.blackened), (24, 0));
         assert!(pixels.iter().all(|p| p.iter().all(|c| *c >= 1000.0)), "no pixel of the ring darker than the glow");
+    }
+
+    #[test]
+    fn a_dropout_inside_a_source_is_filled_and_a_dark_pixel_in_the_dark_is_kept() {
+        // A 10⁶ sun of 5x5 in a sky of 100; inside it a pixel of luminance 0.29, more than four decades below each
+        // neighbour (the least of them, 2·10⁴, is a shaded pixel beside it, itself under two decades below the sun
+        // and kept); an exact zero in the sky, which is no source, is kept too.
+        let (w, h) = (16, 12);
+        let mut pixels = vec![[100.0f32; 3]; w * h];
+        for y in 3..8 {
+            for x in 4..9 {
+                pixels[y * w + x] = [1e6; 3];
+            }
+        }
+        let (speck, shade, zero) = (5 * w + 6, 4 * w + 5, 10 * w + 12);
+        pixels[speck] = [0.5, 0.25, 0.1];
+        pixels[shade] = [2e4; 3];
+        pixels[zero] = [0.0; 3];
+        let r = repair(&mut pixels, w);
+        assert_eq!(r.dropouts, 1);
+        // The speck's neighbours: seven pixels of the sun and the shaded one.
+        let mean = (7.0 * 1e6 + 2e4) / 8.0;
+        assert!(pixels[speck].iter().all(|c| (c / mean - 1.0).abs() < 1e-6), "{:?}", pixels[speck]);
+        assert_eq!((pixels[shade], pixels[zero]), ([2e4; 3], [0.0; 3]));
     }
 
     #[test]
