@@ -11,6 +11,7 @@
 //! | `/api/pixel?file=I&x=X&y=Y&OPTIONS` | one pixel of that render: scene and adaptation luminance, mesopic factor (JSON) |
 //! | `/api/exposure?file=I&stops=S&OPTIONS` | a plain exposure of the file (PNG) |
 //! | `/api/plot?name=N&display_adaptation=L` | a chart of `validate`: `tvi`, `light`, `curves_dark`, `curves_light` (SVG) |
+//! | `/api/cancel?client=C&seq=N` | page `C` no longer wants its renders before `N`: a running exact filter stops (204) |
 //!
 //! OPTIONS are the command line's, named as its long options with `_` for `-` (`scene_luminance=0.05` is
 //! `--scene-luminance 0.05`; a switch is on alone or as `=true`, `acuity` and `acuity=true` both `--acuity`, and off
@@ -298,6 +299,7 @@ impl App {
             "/api/pixel" => self.pixel(&query),
             "/api/exposure" => self.exposure(&query),
             "/api/plot" => self.plot(&query),
+            "/api/cancel" => self.cancel(&query),
             other => Err(Response::error(404, &format!("{other}: no such page"))),
         }
     }
@@ -328,13 +330,7 @@ impl App {
         let index = self.file(query)?;
         let (options, key) = query.options(&self.paths[index])?;
         let ticket = match (query.one("client")?, query.one("seq")?) {
-            (Some(client), Some(seq)) => {
-                if client.is_empty() || client.len() > 64 {
-                    return Err(Response::error(400, "client: 1 to 64 characters"));
-                }
-                let seq = seq.parse().map_err(|_| Response::error(400, &format!("seq: '{seq}' is not a number")))?;
-                Some(Ticket { client, seq })
-            }
+            (Some(client), Some(seq)) => Some(ticket(client, seq)?),
             (None, None) => None,
             _ => return Err(Response::error(400, "client and seq go together")),
         };
@@ -342,6 +338,16 @@ impl App {
         Ok(Response::ok("image/png", r.png.clone())
             .with("Server-Timing", format!("render;dur={:.1}", r.ms))
             .with("X-Image-Size", format!("{}x{}", r.width, r.height)))
+    }
+
+    /// A page that asked for a newer picture while two were being made, or that was closed: its renders before
+    /// `seq` are not wanted.
+    fn cancel(&self, query: &Query) -> Result<Response, Response> {
+        if let Some(key) = query.0.iter().map(|(k, _)| k).find(|k| !["token", "client", "seq"].contains(&k.as_str())) {
+            return Err(Response::error(400, &format!("{key}: not an option of cancel (client and seq are)")));
+        }
+        self.renderer.note(&ticket(query.required("client")?, query.required("seq")?)?);
+        Ok(Response::ok("text/plain; charset=utf-8", Vec::new()).status(204))
     }
 
     fn pixel(&self, query: &Query) -> Result<Response, Response> {
@@ -409,6 +415,15 @@ fn json<T: Serialize>(value: &T) -> Response {
         Ok(body) => Response::ok("application/json", body),
         Err(e) => Response::error(500, &format!("JSON: {e}")),
     }
+}
+
+/// A page's ticket from the query's `client` and `seq`.
+fn ticket<'a>(client: &'a str, seq: &str) -> Result<Ticket<'a>, Response> {
+    if client.is_empty() || client.len() > 64 {
+        return Err(Response::error(400, "client: 1 to 64 characters"));
+    }
+    let seq = seq.parse().map_err(|_| Response::error(400, &format!("seq: '{seq}' is not a number")))?;
+    Ok(Ticket { client, seq })
 }
 
 fn failure(f: Failure) -> Response {
@@ -523,6 +538,17 @@ mod tests {
         assert!(r.body.starts_with(b"\x89PNG"));
     }
 
+    #[test]
+    fn a_cancelled_page_gets_no_older_render() {
+        assert_eq!(get(&format!("/api/cancel?token={TOKEN}&client=p&seq=7")).status, 204);
+        // A render the page asked for before it cancelled is skipped (204, no picture); a later one is made.
+        let render = |seq: u64| get(&format!("/api/render?token={TOKEN}&file=0&client=p&seq={seq}&fov=33")).status;
+        assert_eq!((render(6), render(7)), (204, 200));
+        for bad in ["client=p", "seq=3", "client=&seq=3", "client=p&seq=x", "client=p&seq=3&fov=2"] {
+            assert_eq!(get(&format!("/api/cancel?token={TOKEN}&{bad}")).status, 400, "{bad}");
+        }
+    }
+
     /// Query values: numbers of every size and sign, words, durations, empty, and percent-encoded bytes.
     fn value() -> impl Strategy<Value = String> {
         prop_oneof![
@@ -552,6 +578,7 @@ mod tests {
                 "/api/exposure",
                 "/api/files",
                 "/api/plot",
+                "/api/cancel",
                 "/x"
             ])
             .prop_map(str::to_string),

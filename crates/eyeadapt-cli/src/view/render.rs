@@ -6,17 +6,20 @@
 //!
 //! Renders run on a fixed number of slots with a bounded wait (beyond it: busy, 503). A render that carries a
 //! page's ticket (its client id and a sequence number) is skipped when a newer one from that client has arrived
-//! while it waited: the page no longer wants it. The last few renders and files read are kept, so that the pixel
+//! while it waited, and an exact filter's run stops within a row when one arrives while it runs (or the page says
+//! it closed, [`Renderer::note`]): the page no longer wants it. The last few renders and files read are kept, so that the pixel
 //! probe and a slider moved back cost no model run.
 
 use super::options::Options;
-use crate::args::Before;
+use crate::args::{Before, FilterArg};
 use crate::map::ImageKind;
 use crate::{scene, simulate, validate};
 use eyeadapt_io::HdrImage;
+use eyeadapt_model::filter::{AdaptationFilter, Stoppable};
 use eyeadapt_model::{calibration, colour, Plane};
 use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Instant;
 
@@ -188,7 +191,7 @@ impl Renderer {
     }
 
     /// Note `ticket` as its page's latest (unless a newer one is known).
-    fn note(&self, ticket: &Ticket<'_>) {
+    pub fn note(&self, ticket: &Ticket<'_>) {
         let mut latest = lock(&self.latest);
         if latest.len() >= MAX_CLIENTS && !latest.contains_key(ticket.client) {
             latest.clear(); // pages come and go; forgetting old ones costs at most a render no one needed
@@ -242,13 +245,31 @@ impl Renderer {
         if let Some(r) = lock(&self.renders).get(&key) {
             return Ok(r); // made while this one waited
         }
-        let rendered = Arc::new(self.make(index, options).map_err(Failure::of)?);
+        // An exact filter's run (minutes on a large picture) stops once the page wants another picture: the result
+        // is then not the model's, and is neither kept nor sent.
+        let stopped = AtomicBool::new(false);
+        let unwanted = || {
+            let gone = ticket.as_ref().is_some_and(|t| self.superseded(t));
+            if gone {
+                stopped.store(true, Ordering::Relaxed);
+            }
+            gone
+        };
+        let stoppable = Stoppable { stop: &unwanted };
+        let filter: &dyn AdaptationFilter =
+            if options.model.filter == FilterArg::Exact { &stoppable } else { options.model.filter() };
+        let made = self.make(index, options, filter).map_err(Failure::of)?;
+        if stopped.load(Ordering::Relaxed) {
+            return Err(Failure::Superseded);
+        }
+        let rendered = Arc::new(made);
         lock(&self.renders).put(key, rendered.clone());
         Ok(rendered)
     }
 
-    /// Read (or take the kept file), calibrate, map, encode: `map`'s steps, or `simulate`'s at `options.t`.
-    fn make(&self, index: usize, options: &Options) -> anyhow::Result<Rendered> {
+    /// Read (or take the kept file), calibrate, map with `filter`, encode: `map`'s steps, or `simulate`'s at
+    /// `options.t`.
+    fn make(&self, index: usize, options: &Options, filter: &dyn AdaptationFilter) -> anyhow::Result<Rendered> {
         let t0 = Instant::now();
         let path = &self.files[index];
         options.input.checked_calibration()?;
@@ -258,7 +279,6 @@ impl Renderer {
         let calibration = scene::resolve(path, &image, &options.input)?;
         let scene = scene::calibrated((*image).clone(), calibration);
         let (width, height) = (scene.frame.width(), scene.frame.height());
-        let filter = options.model.filter();
         let mapped = match (options.t, options.before) {
             (Some(t), Some(before)) => {
                 let course = options.time_course.course();
@@ -364,6 +384,38 @@ mod tests {
         assert!(r.superseded(&Ticket { client: "a", seq: 4 }));
         assert!(!r.superseded(&Ticket { client: "a", seq: 5 }));
         assert!(!r.superseded(&Ticket { client: "b", seq: 1 }));
+    }
+
+    #[test]
+    fn an_exact_render_stops_within_a_row_when_its_page_asks_for_another() {
+        // A 200x150 picture with the exact filter at sigma_s 40 px: about 11 s of CPU for the cones and rods (3 ns
+        // a pair, 241² pairs a pixel); a newer ticket 0.3 s in stops it, and nothing is kept.
+        let dir = tempfile::tempdir().unwrap();
+        let pfm = dir.path().join("texture.pfm");
+        let (w, h) = (200, 150);
+        let mut bytes = format!("PF\n{w} {h}\n-1.0\n").into_bytes();
+        for i in 0..w * h {
+            let v = 1.0 + ((i * 7919) % 101) as f32;
+            bytes.extend([v; 3].iter().flat_map(|c| c.to_le_bytes()));
+        }
+        std::fs::write(&pfm, bytes).unwrap();
+        let r = Arc::new(Renderer::new(vec![pfm.clone()]));
+        let options = || {
+            let args = [pfm.to_str().unwrap(), "--filter", "exact", "--sigma-s-px", "40", "--device", "cpu"];
+            <Options as clap::Parser>::try_parse_from(args).unwrap()
+        };
+        let started = Instant::now();
+        let running = {
+            let r = r.clone();
+            let options = options();
+            std::thread::spawn(move || r.render(0, &options, "exact", Some(Ticket { client: "a", seq: 1 })).err())
+        };
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        r.note(&Ticket { client: "a", seq: 2 });
+        let failure = running.join().unwrap();
+        assert!(matches!(failure, Some(Failure::Superseded)), "{failure:?}");
+        assert!(started.elapsed().as_secs_f64() < 3.0, "stopped after {:?}", started.elapsed());
+        assert!(lock(&r.renders).get(&(0, "exact".to_string())).is_none(), "a stopped render is not kept");
     }
 
     #[test]

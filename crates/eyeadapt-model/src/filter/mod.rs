@@ -7,7 +7,7 @@
 mod exact;
 mod grid;
 
-pub use exact::{Exact, MAX_RANGE_EXPONENT};
+pub use exact::{Exact, Stoppable, MAX_RANGE_EXPONENT};
 pub use grid::{grid_ln, BilateralGrid, GridLayout, GridPlan, MIN_SLICE_WEIGHT};
 
 use crate::frame::Plane;

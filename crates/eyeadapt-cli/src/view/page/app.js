@@ -108,10 +108,23 @@ function requestRender() {
   const job = { seq, file: state.file, href: withOptions('/api/render', { client, seq: String(seq) }) };
   if (inFlight >= 2) {
     pending = job;
+    cancelBefore(seq); // the two in flight are not wanted: an exact render stops and frees its place
     return;
   }
   send(job);
 }
+
+// Tell the server that this page's renders before `upTo` are not wanted (a running exact filter stops within a row).
+function cancelBefore(upTo) {
+  const q = new URLSearchParams({ token, client, seq: String(upTo) });
+  fetch(`/api/cancel?${q}`, { keepalive: true }).catch(() => {});
+}
+
+// A closed page wants nothing more.
+addEventListener('pagehide', () => {
+  seq += 1;
+  cancelBefore(seq);
+});
 
 async function send(job) {
   inFlight += 1;
