@@ -220,7 +220,7 @@ pub fn json(path: &Path, input: &InputArgs) -> anyhow::Result<String> {
 /// Run `info`; returns the number of files that failed, or a usage error (or, for one input, its error).
 pub fn run(args: &InfoArgs) -> anyhow::Result<usize> {
     if args.devices {
-        crate::stdout::print(&crate::device::list());
+        crate::stdout::print(&crate::device_choice::list());
         return Ok(0);
     }
     args.input.checked_calibration()?;

@@ -9,7 +9,7 @@
 //! ```
 
 pub mod args;
-pub mod device;
+pub mod device_choice;
 mod duration;
 mod frames;
 mod info;

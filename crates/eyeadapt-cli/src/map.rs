@@ -1,7 +1,7 @@
 //! `eyeadapt map`: files in, display images out. Glue only: every pixel loop lives in the libraries.
 
 use crate::args::MapArgs;
-use crate::device::{Devices, Mapper};
+use crate::device_choice::{Devices, Mapper};
 use crate::scene;
 use crate::usage::{failures, is_usage, refuse_existing, Usage};
 use anyhow::{bail, Context, Result};

@@ -38,7 +38,7 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
     let files = expand(&args.input.inputs)?;
     let op = args.model.operator();
     op.validate().map_err(|e| crate::usage::Usage(e.to_string()))?;
-    let mut devices = crate::device::Devices::new(args.model.device, &op, args.model.filter, None, verbose)?;
+    let mut devices = crate::device_choice::Devices::new(args.model.device, &op, args.model.filter, None, verbose)?;
     let mut sink = FrameSink::new(
         &args.output,
         args.fps,
@@ -75,7 +75,7 @@ pub fn run(args: &SequenceArgs, overwrite: bool, verbose: u8) -> Result<usize> {
     let scale = first.calibration.scale;
     let filter = args.model.filter();
     let gpu = devices.gpu_for(first.frame.width() * first.frame.height())?;
-    let mut adapter = crate::device::AnyAdapter::new(gpu, op, filter, args.time_course.course())?;
+    let mut adapter = crate::device_choice::AnyAdapter::new(gpu, op, filter, args.time_course.course())?;
     match &args.start_adapted_to {
         Some(Before::Luminance(l)) => adapter.pre_adapt(PreAdaptation::Luminance(*l), args.pre_adaptation_time, 0.0)?,
         Some(Before::File(path)) => {

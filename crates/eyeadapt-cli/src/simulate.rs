@@ -2,7 +2,7 @@
 //! as frames, a contact sheet with the times under the frames, and a time-lapse video.
 
 use crate::args::{Before, InputArgs, SimulateArgs};
-use crate::device::AnyAdapter;
+use crate::device_choice::AnyAdapter;
 use crate::frames::{progress, FrameSink};
 use crate::map::ImageKind;
 use crate::usage::Usage;
@@ -58,7 +58,7 @@ fn args_adapter<'f>(
 pub fn run(args: &SimulateArgs, overwrite: bool, verbose: u8) -> Result<Vec<PathBuf>> {
     let op = args.model.operator();
     op.validate().map_err(|e| crate::usage::Usage(e.to_string()))?;
-    let mut devices = crate::device::Devices::new(args.model.device, &op, args.model.filter, None, verbose)?;
+    let mut devices = crate::device_choice::Devices::new(args.model.device, &op, args.model.filter, None, verbose)?;
     scene_input(args).checked_calibration()?;
     let mut times = args.at.0.clone();
     times.sort_by(f64::total_cmp);

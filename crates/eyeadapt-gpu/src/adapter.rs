@@ -3,8 +3,8 @@
 //! CPU) kept in
 //! device buffers across frames. Host memory stays that of the frame in and the frame out.
 
-use crate::device::{Gpu, GpuError, Pass};
-use crate::engine::{Engine, Params};
+use crate::gpu::{Gpu, GpuError, Pass};
+use crate::adaptation_passes::{AdaptationPasses, Params};
 use crate::operator::{read_back, OutputBuffers, Picture, Readback};
 use eyeadapt_model::adapter::{grey_field, PreAdaptation};
 use eyeadapt_model::seen::Step;
@@ -69,7 +69,7 @@ struct InFlight {
 /// frame submitted before, read while this one's passes run, so that the host's work between two calls (decoding
 /// the next frame, encoding the last) runs while the device works; [`GpuAdapter::finish`] takes the last.
 pub struct GpuAdapter {
-    engine: Engine,
+    passes: AdaptationPasses,
     course: TimeCourse,
     state: Option<State>,
     /// A uniform pre-adaptation not yet laid out: the luminance of its grey field, cd/m², and when it began.
@@ -86,7 +86,7 @@ impl GpuAdapter {
     /// An adapter with no history: the first frame is seen fully adapted.
     pub fn new(gpu: Gpu, op: StaticOperator, course: TimeCourse) -> Result<Self, GpuError> {
         Ok(Self {
-            engine: Engine::new(gpu, op)?,
+            passes: AdaptationPasses::new(gpu, op)?,
             course,
             state: None,
             pending: None,
@@ -100,7 +100,7 @@ impl GpuAdapter {
 
     /// The GPU it runs on.
     pub fn gpu(&self) -> &Gpu {
-        &self.engine.gpu
+        &self.passes.gpu
     }
 
     /// The frame's parameters at `t`, `dt` after the last frame, with a clean step at `change` if known.
@@ -122,7 +122,7 @@ impl GpuAdapter {
             rest_decay: rest_decay as f32,
             energy_decay_cone: cone.energy_decay() as f32,
             energy_decay_rod: rod.energy_decay() as f32,
-            ..self.engine.params(w, h)
+            ..self.passes.params(w, h)
         }
     }
 
@@ -147,15 +147,15 @@ impl GpuAdapter {
                 let (w, h) = (scene.width(), scene.height());
                 let params =
                     Params { since: since as f32, duration: duration as f32, ..self.params(w, h, t0, 0.0, None) };
-                self.engine.upload(scene, &params)?;
-                let mut enc = self.engine.adaptation()?;
+                self.passes.upload(scene, &params)?;
+                let mut enc = self.passes.adaptation()?;
                 self.state = None;
-                let state = State::new(&self.engine.gpu, w, h, t0)?;
-                let (params, _, ia_cone, ia_rod) = self.engine.buffers();
+                let state = State::new(&self.passes.gpu, w, h, t0)?;
+                let (params, _, ia_cone, ia_rod) = self.passes.buffers();
                 let mut bindings = vec![(0, params), (12, ia_cone), (13, ia_rod)];
                 bindings.extend(state.bindings());
-                self.engine.gpu.dispatch(&mut enc, Pass::Settle, &bindings, (w * h) as u32);
-                self.engine.gpu.submit_and_wait(enc)?;
+                self.passes.gpu.dispatch(&mut enc, Pass::Settle, &bindings, (w * h) as u32);
+                self.passes.gpu.submit_and_wait(enc)?;
                 self.state = Some(state);
                 self.pending = None;
             }
@@ -198,31 +198,31 @@ impl GpuAdapter {
         match (&self.state, self.pending) {
             (Some(_), _) => {}
             (None, Some((l, since))) => {
-                let [cone, rod] = grey_field(&self.engine.op, l, change.unwrap_or(t) - since);
+                let [cone, rod] = grey_field(&self.passes.op, l, change.unwrap_or(t) - since);
                 (params.init, params.init_cone, params.init_rod, params.since) =
                     (2, cone.sigma, rod.sigma, since as f32);
                 (params.init_energy_cone, params.init_energy_rod) = (cone.energy as f32, rod.energy as f32);
             }
             (None, None) => (params.init, params.since) = (1, t as f32),
         }
-        self.engine.upload(scene, &params)?;
+        self.passes.upload(scene, &params)?;
         // Waits for this frame's luminance bounds, so for every pass of the frame before.
-        let mut enc = self.engine.adaptation()?;
+        let mut enc = self.passes.adaptation()?;
         let before = self.take_in_flight()?;
         if self.state.is_none() {
-            self.state = Some(State::new(&self.engine.gpu, w, h, t)?);
+            self.state = Some(State::new(&self.passes.gpu, w, h, t)?);
         }
         let state = self.state.as_mut().expect("made above");
         state.last = state.last.max(t);
         let state = &*state;
-        let gpu = &self.engine.gpu;
+        let gpu = &self.passes.gpu;
         let slot = self.next_slot;
         let (out, what, pass, binding) = match kind {
             Readback::Display => (&mut self.display[slot], "the display frame", Pass::AdaptDisplay, 14),
             Readback::Sdr8 => (&mut self.sdr8[slot], "the SDR frame", Pass::AdaptSdr8, 15),
         };
         let out = OutputBuffers::ensure(out, gpu, what, w * h, kind.bytes_per_pixel())?;
-        let (params, scene_buffer, ia_cone, ia_rod) = self.engine.buffers();
+        let (params, scene_buffer, ia_cone, ia_rod) = self.passes.buffers();
         let mut bindings = vec![(0, params), (2, scene_buffer), (12, ia_cone), (13, ia_rod), (binding, out.buffer())];
         bindings.extend(state.bindings());
         gpu.dispatch(&mut enc, pass, &bindings, (w * h) as u32);
@@ -249,7 +249,7 @@ impl GpuAdapter {
             Readback::Sdr8 => &self.sdr8,
         };
         let out = slots[f.slot].as_ref().expect("written by its frame");
-        read_back(&self.engine.gpu, out, f.kind, f.width, f.height).map(Some)
+        read_back(&self.passes.gpu, out, f.kind, f.width, f.height).map(Some)
     }
 
     fn refuse_in_flight(&self, what: &str) -> Result<(), GpuError> {

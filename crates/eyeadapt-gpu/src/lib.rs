@@ -24,13 +24,13 @@
 //! ```
 
 mod adapter;
-mod device;
-mod engine;
+mod gpu;
+mod adaptation_passes;
 mod operator;
 mod uniforms;
 pub mod wgsl_constants;
 
 pub use adapter::GpuAdapter;
-pub use device::{adapters, DeviceInfo, DeviceKind, Gpu, GpuError, Profile};
-pub use engine::{unsupported, Filtered, MAX_SIGMA_G_RELATIVE};
+pub use gpu::{adapters, DeviceInfo, DeviceKind, Gpu, GpuError, Profile};
+pub use adaptation_passes::{unsupported, Filtered, MAX_SIGMA_G_RELATIVE};
 pub use operator::{GpuOperator, Picture, Readback, Timings};

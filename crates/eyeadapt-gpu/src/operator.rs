@@ -1,8 +1,8 @@
 //! The static operator on the GPU: [`eyeadapt_model::StaticOperator::map`] executed by the passes of
 //! `shaders/operator.wgsl`.
 
-use crate::device::{Gpu, GpuError, Pass};
-use crate::engine::Engine;
+use crate::gpu::{Gpu, GpuError, Pass};
+use crate::adaptation_passes::AdaptationPasses;
 use eyeadapt_model::{Frame, StaticOperator};
 use wgpu::BufferUsages as U;
 
@@ -113,7 +113,7 @@ pub enum Picture {
 /// Within a step of 8-bit sRGB of the CPU path at the 99th percentile and two at most (the tests of
 /// `tests/gpu_vs_cpu.rs`, on every still of the data).
 pub struct GpuOperator {
-    engine: Engine,
+    passes: AdaptationPasses,
     display: Option<OutputBuffers>,
     sdr8: Option<OutputBuffers>,
 }
@@ -122,38 +122,38 @@ impl GpuOperator {
     /// The operator `op` on `gpu`: an error if `op` is invalid or asks for what the GPU path does not do
     /// ([`crate::unsupported`]).
     pub fn new(gpu: Gpu, op: StaticOperator) -> Result<Self, GpuError> {
-        Ok(Self { engine: Engine::new(gpu, op)?, display: None, sdr8: None })
+        Ok(Self { passes: AdaptationPasses::new(gpu, op)?, display: None, sdr8: None })
     }
 
     /// The GPU it runs on.
     pub fn gpu(&self) -> &Gpu {
-        &self.engine.gpu
+        &self.passes.gpu
     }
 
     /// How the last frame's planes were filtered: for cones and rods, the grid's cell count, or `None` where the
     /// exact filter ran (small images).
     pub fn filtered(&self) -> crate::Filtered {
-        self.engine.filtered
+        self.passes.filtered
     }
 
     fn run(&mut self, scene: &Frame, kind: Readback, mut timings: Option<&mut Timings>) -> Result<Picture, GpuError> {
         let (w, h) = (scene.width(), scene.height());
-        let params = self.engine.params(w, h);
+        let params = self.passes.params(w, h);
         let start = std::time::Instant::now();
-        self.engine.upload(scene, &params)?;
+        self.passes.upload(scene, &params)?;
         if let Some(t) = timings.as_deref_mut() {
-            self.engine.finish()?;
+            self.passes.finish()?;
             t.upload = start.elapsed();
         }
         let start = std::time::Instant::now();
-        let mut enc = self.engine.adaptation()?;
-        let gpu = &self.engine.gpu;
+        let mut enc = self.passes.adaptation()?;
+        let gpu = &self.passes.gpu;
         let (slot, what, pass, binding) = match kind {
             Readback::Display => (&mut self.display, "the display frame", Pass::RespondDisplay, 14),
             Readback::Sdr8 => (&mut self.sdr8, "the SDR frame", Pass::RespondSdr8, 15),
         };
         let out = OutputBuffers::ensure(slot, gpu, what, w * h, kind.bytes_per_pixel())?;
-        let (params, scene_buffer, ia_cone, ia_rod) = self.engine.buffers();
+        let (params, scene_buffer, ia_cone, ia_rod) = self.passes.buffers();
         let bindings = [(0, params), (2, scene_buffer), (12, ia_cone), (13, ia_rod), (binding, out.buffer())];
         gpu.dispatch(&mut enc, pass, &bindings, (w * h) as u32);
         if let Some(t) = timings.as_deref_mut() {

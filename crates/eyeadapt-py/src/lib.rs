@@ -12,7 +12,7 @@ mod errors;
 use arrays::{frame_from, frame_to_numpy, owned, plane_to_numpy, scene_from};
 use clap::{Parser, ValueEnum};
 use eyeadapt_cli::args::{CropArg, DeviceArg, InputArgs, ModelArgs, SelectArgs, TimeCourseArg};
-use eyeadapt_cli::device::{Devices, Mapper};
+use eyeadapt_cli::device_choice::{Devices, Mapper};
 use eyeadapt_model::adapter::PreAdaptation;
 use eyeadapt_model::display::DEFAULT_ADAPTATION;
 use eyeadapt_model::temporal::TimeCourse;

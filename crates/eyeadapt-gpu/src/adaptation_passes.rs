@@ -2,7 +2,7 @@
 //! [`crate::GpuAdapter`]: the scene is uploaded, its luminance planes computed (Eq. 6, 7) with their bounds, and
 //! each plane filtered (Eq. 8-10) as the model's [`BilateralGrid::plan`] lays it out.
 
-use crate::device::{Gpu, GpuError, Pass};
+use crate::gpu::{Gpu, GpuError, Pass};
 use crate::uniforms::GridParams;
 pub(crate) use crate::uniforms::Params;
 use eyeadapt_model::display::Highlights;
@@ -59,7 +59,7 @@ struct PlaneBuffers {
 /// How each plane was filtered for the last frame: `None` for the exact filter, else the grid's cells.
 pub type Filtered = [Option<u64>; 2];
 
-pub(crate) struct Engine {
+pub(crate) struct AdaptationPasses {
     pub gpu: Gpu,
     pub op: StaticOperator,
     grid: BilateralGrid,
@@ -69,7 +69,7 @@ pub(crate) struct Engine {
     pub filtered: Filtered,
 }
 
-impl Engine {
+impl AdaptationPasses {
     pub fn new(gpu: Gpu, op: StaticOperator) -> Result<Self, GpuError> {
         op.validate()?;
         if let Some(why) = unsupported(&op) {
