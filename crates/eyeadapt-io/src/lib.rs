@@ -32,8 +32,7 @@ pub mod repair;
 pub mod rgbe;
 pub mod sdr;
 #[cfg(test)]
-#[allow(dead_code)] // each crate that includes it uses part of it
-mod test_data;
+use eyeadapt_test_data as test_data;
 pub mod tiff;
 pub mod transfer;
 

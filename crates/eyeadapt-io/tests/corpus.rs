@@ -2,9 +2,7 @@
 //! of every reader, codec and layout, the broken files and the sequence the tests need, stays small, and has every
 //! file's source and licence in its `SOURCES.md`.
 
-#[path = "../src/test_data.rs"]
-#[allow(dead_code)]
-mod test_data;
+use eyeadapt_test_data as test_data;
 
 use exr::meta::attribute::LevelMode;
 use exr::meta::{BlockDescription, MetaData};

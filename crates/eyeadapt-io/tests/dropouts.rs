@@ -2,9 +2,7 @@
 //! scene holds a pixel four decades below every neighbour inside a source: the exact zeros of renders lie in the
 //! dark), and fills the specks planted inside the brightest source of a real DWAB file as a lossy codec leaves them.
 
-#[path = "../src/test_data.rs"]
-#[allow(dead_code)]
-mod test_data;
+use eyeadapt_test_data as test_data;
 
 use eyeadapt_model::colour::photopic;
 

@@ -2,9 +2,7 @@
 //! header alone is the size of the frame `read` gives, for both OpenEXR windows and each part; a file whose header
 //! does not read does not read at all.
 
-#[path = "../src/test_data.rs"]
-#[allow(dead_code)]
-mod test_data;
+use eyeadapt_test_data as test_data;
 
 use eyeadapt_io::{probe_size, read, Crop, ReadOptions};
 

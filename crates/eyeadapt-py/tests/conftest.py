@@ -1,4 +1,4 @@
-"""Where the tests find the CLI and their files, as the Rust tests do (crates/eyeadapt-io/src/test_data.rs): the full
+"""Where the tests find the CLI and their files, as the Rust tests do (crates/eyeadapt-test-data/src/lib.rs): the full
 data ``../shared/data`` beside the checkout when it is there, else the repository's corpus ``testdata/``;
 ``EYEADAPT_TEST_DATA`` chooses instead (``corpus``, or a folder laid out as the full data). ``EYEADAPT_BIN`` is the
 ``eyeadapt`` binary the results are compared with (``run-tests`` builds it)."""

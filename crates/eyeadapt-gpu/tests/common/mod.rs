@@ -6,9 +6,7 @@ use eyeadapt_gpu::{Gpu, GpuError};
 use eyeadapt_model::Frame;
 
 /// The data root: `../shared/data` beside the checkout, else the repository's corpus `testdata/`.
-#[path = "../../../eyeadapt-io/src/test_data.rs"]
-mod test_data;
-pub use test_data::{corpus, distinct_stills, note, root, unavailable};
+pub use eyeadapt_test_data::{corpus, distinct_stills, note, root, unavailable};
 
 /// The GPU, opened once a test binary (its passes compile once: seconds on lavapipe), or `None` where no adapter
 /// exists at all (said on stderr; in CI, which has Mesa's lavapipe, a failure); any other failure fails the test.

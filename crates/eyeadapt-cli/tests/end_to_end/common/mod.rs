@@ -5,9 +5,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 /// The data root: `../shared/data` beside the checkout, else the repository's corpus `testdata/`.
-#[path = "../../../../eyeadapt-io/src/test_data.rs"]
-mod test_data;
-pub use test_data::{all_files, corpus, data, distinct_stills, files, full, root, stills, unavailable};
+pub use eyeadapt_test_data::{all_files, corpus, data, distinct_stills, files, full, root, stills, unavailable};
 
 /// The data root's folder.
 pub fn data_dir() -> PathBuf {

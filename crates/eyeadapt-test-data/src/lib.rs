@@ -8,8 +8,7 @@
 //! that needs a file only the full data holds asks [`full`] and says so when it is not run. The float TIFF fixtures,
 //! `testdata/tiff/`, are the corpus's alone: their tests read them from [`corpus`] whatever the root.
 //!
-//! One source for the io crate's unit tests (a `#[cfg(test)]` module) and the other crates' integration tests
-//! (`#[path]`).
+//! A dev-dependency of every crate whose tests read files (not published).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
