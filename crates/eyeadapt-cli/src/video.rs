@@ -22,7 +22,8 @@
 mod av1mp4;
 mod ffmpeg;
 mod h264;
-mod muxer;
+mod h264mp4;
+mod mp4_file;
 
 use crate::args::EncoderArg;
 use crate::usage::Usage;
@@ -306,13 +307,13 @@ impl EmbeddedAv1 {
 /// The embedded encoder: OpenH264 into an MP4 file.
 struct Embedded {
     encoder: h264::H264,
-    muxer: muxer::Muxer,
+    muxer: h264mp4::Muxer,
 }
 
 impl Embedded {
     fn start(temp: PathBuf, width: usize, height: usize, fps: f64) -> Result<Self> {
         let encoder = h264::H264::new(width, height, fps)?;
-        Ok(Self { encoder, muxer: muxer::Muxer::create(temp, width, height, fps)? })
+        Ok(Self { encoder, muxer: h264mp4::Muxer::create(temp, width, height, fps)? })
     }
 
     fn push(&mut self, rgb: &[u8]) -> Result<()> {

@@ -3,8 +3,8 @@
 //! CPU) kept in
 //! device buffers across frames. Host memory stays that of the frame in and the frame out.
 
-use crate::gpu::{Gpu, GpuError, Pass};
 use crate::adaptation_passes::{AdaptationPasses, Params};
+use crate::gpu::{Gpu, GpuError, Pass};
 use crate::operator::{read_back, OutputBuffers, Picture, Readback};
 use eyeadapt_model::adapter::{grey_field, PreAdaptation};
 use eyeadapt_model::seen::Step;

@@ -23,14 +23,14 @@
 //! # Ok::<(), eyeadapt_gpu::GpuError>(())
 //! ```
 
+mod adaptation_passes;
 mod adapter;
 mod gpu;
-mod adaptation_passes;
 mod operator;
 mod uniforms;
 pub mod wgsl_constants;
 
+pub use adaptation_passes::{unsupported, Filtered, MAX_SIGMA_G_RELATIVE};
 pub use adapter::GpuAdapter;
 pub use gpu::{adapters, DeviceInfo, DeviceKind, Gpu, GpuError, Profile};
-pub use adaptation_passes::{unsupported, Filtered, MAX_SIGMA_G_RELATIVE};
 pub use operator::{GpuOperator, Picture, Readback, Timings};

@@ -1,8 +1,8 @@
 //! The static operator on the GPU: [`eyeadapt_model::StaticOperator::map`] executed by the passes of
 //! `shaders/operator.wgsl`.
 
-use crate::gpu::{Gpu, GpuError, Pass};
 use crate::adaptation_passes::AdaptationPasses;
+use crate::gpu::{Gpu, GpuError, Pass};
 use eyeadapt_model::{Frame, StaticOperator};
 use wgpu::BufferUsages as U;
 
