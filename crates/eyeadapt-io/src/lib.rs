@@ -5,20 +5,31 @@
 //! the file says about its primaries and calibration ([`ImageInfo`]); writers are atomic ([`atomic`]). Every error
 //! names the file ([`Error`]).
 //!
-//! Load, map, save (the README's example, compiled here):
+//! Load, map, save (the README's example, run here on a 4x2 PFM):
 //!
-//! ```no_run
+//! ```
 //! use eyeadapt_model::{calibration, filter::BilateralGrid, StaticOperator};
 //!
-//! let image = eyeadapt_io::read("scene.hdr".as_ref(), &Default::default())?; // working-space RGB, file units
+//! let dir = tempfile::tempdir()?;
+//! let (input, output) = (dir.path().join("scene.pfm"), dir.path().join("scene.png"));
+//! // A PFM: its header, then little-endian RGB floats, rows bottom to top; a window of 20 beside a room of 0.2.
+//! let mut pfm = b"PF\n4 2\n-1.0\n".to_vec();
+//! for v in [0.2f32, 0.2, 20.0, 20.0, 0.2, 0.2, 20.0, 20.0] {
+//!     pfm.extend([v; 3].iter().flat_map(|c| c.to_le_bytes()));
+//! }
+//! std::fs::write(&input, pfm)?;
+//!
+//! let image = eyeadapt_io::read(&input, &Default::default())?; // working-space RGB, file units
 //! let cal = calibration::resolve(Default::default(), image.info.calibration, &image.frame)?;
 //! let mut scene = image.frame;
 //! calibration::to_luminance(&mut scene, cal.scale); // cd/m²
 //! let op = StaticOperator::default();
 //! let mapped = op.map_owned(scene, &BilateralGrid::default())?; // display cd/m² (the scene's buffer; `map` copies)
-//! eyeadapt_io::write_display_sdr("scene.png".as_ref(), &mapped.display, &op.display, eyeadapt_io::SdrFormat::Png8)?;
+//! eyeadapt_io::write_display_sdr(&output, &mapped.display, &op.display, eyeadapt_io::SdrFormat::Png8)?;
+//! assert!(std::fs::metadata(&output)?.len() > 0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+#![deny(missing_docs)]
 
 pub mod atomic;
 pub mod av1;

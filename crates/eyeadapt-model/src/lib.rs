@@ -36,6 +36,7 @@
 //! let sdr = mapped.display.pixels().iter().map(|&p| StaticOperator::default().display.to_sdr(p));
 //! assert!(sdr.into_iter().all(|p| p.iter().all(|c| (0.0..=1.0).contains(c))));
 //! ```
+#![deny(missing_docs)]
 
 pub mod acuity;
 pub mod adapter;

@@ -6,6 +6,10 @@
 //! depends only on the input, never on the order of work, so the result is bit-identical for any thread count (the
 //! grid follows the same rule). The number of threads is the caller's choice (a rayon pool, e.g. `--threads` in the
 //! CLI).
+//!
+//! The io crate's per-pixel conversions (the SDR encoder's codes, the HDR PNG's display light) run through
+//! [`for_each_row`] too, rather than a scheduler of their own: the model is the crate every other one depends on, so
+//! one rule (rows to any thread, results independent of the order) and one pool serve the whole pipeline.
 
 use rayon::prelude::*;
 
