@@ -66,7 +66,7 @@ fn hdr_format(
         OutputFormat::Sdr(SdrFormat::Png8 | SdrFormat::Png16) => Ok(HdrFormat::Png),
         OutputFormat::Exr => Ok(HdrFormat::Exr),
         OutputFormat::Avif => Ok(HdrFormat::Avif),
-        OutputFormat::Sdr(_) => Err(Usage(format!(
+        _ => Err(Usage(format!(
             "{}: --hdr writes .png (16-bit PQ or HLG), .avif or .exr (linear cd/m²), not JPEG or TIFF",
             output.display()
         ))),
@@ -114,6 +114,7 @@ impl ImageKind {
                     output.display()
                 )))
             }
+            (None, _) => return Err(Usage(format!("{}: not an output format of this version", output.display()))),
         })
     }
 

@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 /// What can go wrong on the GPU path.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum GpuError {
     /// No GPU adapter (Vulkan, Metal or DX12) is usable.
     #[error("no GPU adapter found (Vulkan, Metal or DX12); without one, use --device cpu")]
@@ -37,6 +38,7 @@ pub enum GpuError {
 
 /// What kind of device an adapter is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum DeviceKind {
     /// A discrete GPU.
     Discrete,

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 /// What went wrong with a file.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ErrorKind {
     /// The file is not a valid image of its format.
     #[error("invalid file: {0}")]

@@ -464,6 +464,7 @@ fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
 
 /// An output file type, chosen by the file's extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum OutputFormat {
     /// An SDR image: display-relative, sRGB-encoded.
     Sdr(SdrFormat),
@@ -546,6 +547,7 @@ pub fn write_planes(path: &Path, planes: &[(&str, &Plane)]) -> Result<()> {
 
 /// An output file type for an HDR display.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum HdrFormat {
     /// 16-bit PNG with the transfer function, tagged by `cICP` (and `mDCV`, `cLLI` for PQ).
     Png,

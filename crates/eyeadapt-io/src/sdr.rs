@@ -23,6 +23,7 @@ pub fn srgb_encode(v: f32) -> f32 {
 
 /// An SDR file type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum SdrFormat {
     /// 8-bit PNG.
     Png8,

@@ -32,6 +32,7 @@ pub fn scene_value(c: f32, scale: f32) -> f32 {
 
 /// What the user asked for.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[non_exhaustive]
 pub enum UserCalibration {
     /// Nothing: use the file's metadata or the default.
     #[default]
@@ -70,6 +71,7 @@ pub struct FileCalibration {
 
 /// Where the scale came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum CalibrationSource {
     /// The user's `--scale`.
     UserScale,

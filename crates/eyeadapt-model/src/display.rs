@@ -40,6 +40,7 @@ pub const SRGB_OFFSET: f32 = 0.055;
 
 /// What an SDR output does with display luminance above its peak.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum Highlights {
     /// A smooth shoulder above the knee, asymptotic to the peak ([`shoulder`]).
     #[default]

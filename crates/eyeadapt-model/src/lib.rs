@@ -66,6 +66,7 @@ pub use operator::{Mapped, StaticOperator};
 
 /// The model's one kind of error: invalid parameters or frames.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ModelError {
     /// A parameter out of its range.
     #[error("invalid {name} = {value}: {why}")]

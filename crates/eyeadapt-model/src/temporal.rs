@@ -84,6 +84,7 @@ impl Direction {
 
 /// Which time course to follow (docs/time.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum TimeCourse {
     /// Eq. (14)-(17) as printed.
     #[default]
