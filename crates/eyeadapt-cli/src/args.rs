@@ -3,8 +3,8 @@
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use eyeadapt_model::calibration::UserCalibration;
 use eyeadapt_model::display::{
-    Display, HdrDisplay, Highlights, Stage, DEFAULT_ADAPTATION, DEFAULT_HDR_ADAPTATION, DEFAULT_HDR_PEAK, DEFAULT_KNEE,
-    DEFAULT_PEAK,
+    DisplayViewer, HdrDisplay, Highlights, Stage, DEFAULT_ADAPTATION, DEFAULT_HDR_ADAPTATION, DEFAULT_HDR_PEAK,
+    DEFAULT_KNEE, DEFAULT_PEAK,
 };
 use eyeadapt_model::filter::{AdaptationFilter, BilateralGrid, Exact};
 use eyeadapt_model::fov::{FieldOfView, DEFAULT_FOV_DEGREES};
@@ -547,10 +547,12 @@ impl ModelArgs {
     /// The operator these arguments describe (validated by the library when used).
     pub fn operator(&self) -> StaticOperator {
         let defaults = match self.hdr {
-            Some(_) => Display { adaptation: DEFAULT_HDR_ADAPTATION, peak: DEFAULT_HDR_PEAK, ..Display::default() },
-            None => Display { adaptation: DEFAULT_ADAPTATION, peak: DEFAULT_PEAK, ..Display::default() },
+            Some(_) => {
+                DisplayViewer { adaptation: DEFAULT_HDR_ADAPTATION, peak: DEFAULT_HDR_PEAK, ..DisplayViewer::default() }
+            }
+            None => DisplayViewer { adaptation: DEFAULT_ADAPTATION, peak: DEFAULT_PEAK, ..DisplayViewer::default() },
         };
-        let display = Display {
+        let display = DisplayViewer {
             adaptation: self.display_adaptation.unwrap_or(defaults.adaptation),
             peak: self.display_peak.unwrap_or(defaults.peak),
             highlights: match self.highlights {

@@ -6,7 +6,7 @@ use crate::map::ImageKind;
 use crate::video::{is_video, Request, VideoPlan, VideoWriter, CONTAINERS};
 use anyhow::{bail, Context, Result};
 use eyeadapt_io::{OutputFormat, Transfer};
-use eyeadapt_model::display::{Display, HdrDisplay};
+use eyeadapt_model::display::{DisplayViewer, HdrDisplay};
 use eyeadapt_model::Frame;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -170,7 +170,7 @@ impl FrameSink {
     }
 
     /// Write frame `index` (display luminance, cd/m²).
-    pub fn write(&mut self, index: usize, frame: Frame, display: &Display) -> Result<()> {
+    pub fn write(&mut self, index: usize, frame: Frame, display: &DisplayViewer) -> Result<()> {
         let (w, h) = (frame.width(), frame.height());
         match self {
             Self::Images { dir, pattern, kind } => {

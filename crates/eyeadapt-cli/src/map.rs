@@ -7,7 +7,7 @@ use crate::usage::{failures, is_usage, refuse_existing, Usage};
 use anyhow::{bail, Context, Result};
 use eyeadapt_io::hdr_png::ContentLight;
 use eyeadapt_io::{HdrFormat, OutputFormat, SdrFormat, Transfer};
-use eyeadapt_model::display::{Display, HdrDisplay};
+use eyeadapt_model::display::{DisplayViewer, HdrDisplay};
 use eyeadapt_model::mesopic::mesopic_factor;
 use eyeadapt_model::{Frame, Plane, StaticOperator};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -129,7 +129,7 @@ impl ImageKind {
 
     /// Write `frame` (display luminance, cd/m², shown on `display`) to `path`, atomically: the bytes of
     /// [`ImageKind::encode`].
-    pub fn write(self, path: &Path, frame: Frame, display: &Display) -> eyeadapt_io::Result<Written> {
+    pub fn write(self, path: &Path, frame: Frame, display: &DisplayViewer) -> eyeadapt_io::Result<Written> {
         eyeadapt_io::atomic::write_atomically(path, |out| self.encode(out, frame, display))
     }
 
@@ -139,7 +139,7 @@ impl ImageKind {
         self,
         out: W,
         frame: Frame,
-        display: &Display,
+        display: &DisplayViewer,
     ) -> std::result::Result<Written, eyeadapt_io::ErrorKind> {
         Ok(match self {
             ImageKind::Sdr(f) => Written::Sdr { at_top: eyeadapt_io::encode_display_sdr(out, &frame, display, f)? },

@@ -30,7 +30,7 @@ use crate::usage::Usage;
 use anyhow::{bail, Context, Result};
 use eyeadapt_io::sdr::{quantize16, quantize8};
 use eyeadapt_io::Transfer;
-use eyeadapt_model::display::{Display, HdrDisplay};
+use eyeadapt_model::display::{DisplayViewer, HdrDisplay};
 use eyeadapt_model::Frame;
 use std::path::{Path, PathBuf};
 
@@ -340,7 +340,7 @@ pub struct VideoWriter {
 impl VideoWriter {
     /// Encode one frame of display luminance (cd/m², the working space): for `display` (SDR), or for the HDR
     /// display of the plan.
-    pub fn push_display(&mut self, frame: Frame, display: &Display) -> Result<()> {
+    pub fn push_display(&mut self, frame: Frame, display: &DisplayViewer) -> Result<()> {
         let (w, h) = (frame.width(), frame.height());
         match self.hdr {
             Some((hdr, transfer)) => {

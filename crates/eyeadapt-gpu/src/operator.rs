@@ -190,7 +190,7 @@ impl GpuOperator {
     }
 
     /// Map a scene to the 8-bit sRGB codes of its SDR display, RGB interleaved: [`StaticOperator::map`], the
-    /// display's [`eyeadapt_model::display::Display::to_sdr`] and the sRGB encoding, all on the GPU (a quarter of
+    /// display's [`eyeadapt_model::display::DisplayViewer::to_sdr`] and the sRGB encoding, all on the GPU (a quarter of
     /// the display frame's bytes to read back).
     pub fn map_sdr8(&mut self, scene: &Frame) -> Result<Vec<u8>, GpuError> {
         match self.run(scene, Readback::Sdr8, None)? {

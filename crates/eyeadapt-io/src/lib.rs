@@ -56,7 +56,7 @@ pub use transfer::Transfer;
 
 use eyeadapt_model::calibration::FileCalibration;
 use eyeadapt_model::colour::{self, Chromaticities};
-use eyeadapt_model::display::{Display, HdrDisplay};
+use eyeadapt_model::display::{DisplayViewer, HdrDisplay};
 use eyeadapt_model::{Frame, Plane};
 use rayon::prelude::*;
 use std::path::Path;
@@ -497,10 +497,10 @@ pub fn write_sdr(path: &Path, width: usize, height: usize, pixels: &[[f32; 3]], 
     atomic::write_atomically(path, |w| sdr::encode(w, width, height, pixels, format, |_| {}))
 }
 
-/// [`write_sdr`] of a frame of display luminance (cd/m²): each pixel goes through [`Display::to_sdr`] as it is
+/// [`write_sdr`] of a frame of display luminance (cd/m²): each pixel goes through [`DisplayViewer::to_sdr`] as it is
 /// quantized, band by band while the band before is compressed (no display-relative copy of the frame). Returns
 /// the number of pixels with a channel at the top code.
-pub fn write_display_sdr(path: &Path, frame: &Frame, display: &Display, format: SdrFormat) -> Result<usize> {
+pub fn write_display_sdr(path: &Path, frame: &Frame, display: &DisplayViewer, format: SdrFormat) -> Result<usize> {
     atomic::write_atomically(path, |out| {
         let mut encoded = std::io::Cursor::new(Vec::new());
         let n = encode_display_sdr(&mut encoded, frame, display, format)?;
@@ -514,7 +514,7 @@ pub fn write_display_sdr(path: &Path, frame: &Frame, display: &Display, format: 
 pub fn encode_display_sdr<W: std::io::Write + std::io::Seek + Send>(
     out: W,
     frame: &Frame,
-    display: &Display,
+    display: &DisplayViewer,
     format: SdrFormat,
 ) -> std::result::Result<usize, ErrorKind> {
     let (w, h, display) = (frame.width(), frame.height(), *display);
@@ -612,7 +612,7 @@ mod tests {
     fn display_frame_written_band_by_band_equals_the_converted_frame_written_whole() {
         // 700 x 600: more than one band of the PNG writer; display luminance from black to 20x the peak.
         let (w, h) = (700, 600);
-        let display = Display::default();
+        let display = DisplayViewer::default();
         let pixels: Vec<[f32; 3]> = (0..w * h)
             .map(|i| {
                 let l = display.peak * 20.0 * (i as f32 / (w * h) as f32).powi(3);

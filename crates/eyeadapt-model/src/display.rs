@@ -94,7 +94,7 @@ impl Stage {
     }
 }
 
-/// The display stage's constants for one picture ([`Display::key`]).
+/// The display stage's constants for one picture ([`DisplayViewer::key`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PictureKey {
     /// The paper's display luminance (Eq. 12-13) of a uniform field at the scene's key, cd/m².
@@ -143,7 +143,7 @@ pub fn paper_base(ia_cone: f32, ia_rod: f32, sigma_cone: f32, sigma_rod: f32, me
 
 /// The viewer of the display.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Display {
+pub struct DisplayViewer {
     /// Adaptation level `L_da` of the viewer of the display, cd/m².
     pub adaptation: f32,
     /// Peak luminance of the display, cd/m² (SDR output divides by it).
@@ -156,7 +156,7 @@ pub struct Display {
     pub stage: Stage,
 }
 
-impl Default for Display {
+impl Default for DisplayViewer {
     fn default() -> Self {
         Self {
             adaptation: DEFAULT_ADAPTATION,
@@ -168,7 +168,7 @@ impl Default for Display {
     }
 }
 
-impl Display {
+impl DisplayViewer {
     /// The viewer of an HDR display by default: [`DEFAULT_HDR_PEAK`], [`DEFAULT_HDR_ADAPTATION`], the shoulder.
     pub fn hdr() -> Self {
         Self { adaptation: DEFAULT_HDR_ADAPTATION, peak: DEFAULT_HDR_PEAK, ..Self::default() }
@@ -217,7 +217,7 @@ impl Display {
         }
     }
 
-    /// [`Display::to_sdr`] for every pixel of a frame of display luminance, in place (a second frame-sized buffer
+    /// [`DisplayViewer::to_sdr`] for every pixel of a frame of display luminance, in place (a second frame-sized buffer
     /// would cost its memory and, in a fresh process, a page fault every 4 KiB).
     pub fn frame_to_sdr(&self, frame: Frame) -> Vec<[f32; 3]> {
         let (mut pixels, display) = (frame.into_pixels(), *self);
@@ -226,7 +226,7 @@ impl Display {
         pixels
     }
 
-    /// [`Display::to_sdr`] for every pixel of `run`, in place. Not generic and never inlined: the loop is compiled
+    /// [`DisplayViewer::to_sdr`] for every pixel of `run`, in place. Not generic and never inlined: the loop is compiled
     /// (and vectorized) here, whatever the crate that calls it (inlined into a caller's closures, the compiler may
     /// turn it into a scalar call per pixel).
     #[inline(never)]
@@ -255,24 +255,24 @@ impl Display {
     }
 }
 
-/// An HDR display: the [`Display`] (its viewer, peak and shoulder) and its primaries, BT.2020 (ITU-R BT.2100).
+/// An HDR display: the [`DisplayViewer`] (its viewer, peak and shoulder) and its primaries, BT.2020 (ITU-R BT.2100).
 ///
 /// Its output is display luminance in cd/m², linear, in the display's primaries, for a PQ or HLG encoder or a linear
-/// EXR: the working-space pixel converted to BT.2020, then limited to the peak as [`Display::to_sdr`] limits an SDR
+/// EXR: the working-space pixel converted to BT.2020, then limited to the peak as [`DisplayViewer::to_sdr`] limits an SDR
 /// display (the shoulder on the largest channel, or the clip), in cd/m² instead of a fraction of the peak. With the
 /// default knee the shoulder begins at 600 cd/m², six times an SDR display's peak: the whole SDR range is shown at
 /// the model's own luminance, and only highlights are rolled off towards the peak (docs/model.md §9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HdrDisplay {
     /// The viewer, the peak and what happens above it.
-    pub display: Display,
+    pub display: DisplayViewer,
     /// Working space (linear Rec. 709) to linear BT.2020 RGB.
     to_output: Mat3f,
 }
 
 impl HdrDisplay {
     /// An HDR display with BT.2020 primaries.
-    pub fn bt2020(display: Display) -> Self {
+    pub fn bt2020(display: DisplayViewer) -> Self {
         let m = Chromaticities::REC2020.from_working_space().expect("BT.2020 is a valid colour space");
         Self { display, to_output: colour::to_f32(&m) }
     }
@@ -291,7 +291,7 @@ impl HdrDisplay {
         self.display.to_sdr(colour::apply_f32(&self.to_output, rgb)).map(|c| c * peak)
     }
 
-    /// [`HdrDisplay::to_hdr`] for every pixel of `run`, in place (compiled here, as [`Display::run_to_sdr`]).
+    /// [`HdrDisplay::to_hdr`] for every pixel of `run`, in place (compiled here, as [`DisplayViewer::run_to_sdr`]).
     #[inline(never)]
     pub fn run_to_hdr(&self, run: &mut [[f32; 3]]) {
         let hdr = *self;
@@ -417,7 +417,7 @@ mod tests {
 
     #[test]
     fn below_the_knee_the_sdr_value_is_the_scaled_one_exactly() {
-        let d = Display::default();
+        let d = DisplayViewer::default();
         assert_eq!(shoulder_above(d.knee, d.knee), d.knee);
         for v in [0.0, 1e-9, 0.01, 0.3, 0.59, d.knee] {
             let rgb = [v * d.peak, 0.5 * v * d.peak, 0.0];
@@ -427,18 +427,18 @@ mod tests {
 
     #[test]
     fn sdr_keeps_hue_under_the_shoulder() {
-        let d = Display::default();
+        let d = DisplayViewer::default();
         let out = d.to_sdr([200.0, 100.0, 50.0]);
         assert!(out[0] < 1.0 && out[0] > d.knee);
         assert!((out[1] / out[0] - 0.5).abs() < 1e-5 && (out[2] / out[0] - 0.25).abs() < 1e-5);
-        let clip = Display { highlights: Highlights::Clip, ..d };
+        let clip = DisplayViewer { highlights: Highlights::Clip, ..d };
         assert_eq!(clip.to_sdr([200.0, 50.0, -1.0]), [1.0, 0.5, 0.0]);
     }
 
     #[test]
     fn fully_photopic_pixel_at_its_adaptation_level_shows_at_the_display_level() {
         // Y = I_A = L_da: sigma_cone = sigma_disp, so Y_out = Y (docs/model.md §6: "a region at L_da shows at L_da").
-        let d = Display::default();
+        let d = DisplayViewer::default();
         let sigma = Receptor::CONE.half_saturation(40.0);
         let out = display_pixel([40.0; 3], 0.0, sigma, 1.0, 1.0, d.sigma());
         assert!(out.iter().all(|v| (v - 40.0).abs() < 1e-3), "{out:?}");
@@ -446,7 +446,7 @@ mod tests {
 
     #[test]
     fn hdr_display_by_hand() {
-        let hdr = HdrDisplay::bt2020(Display::hdr());
+        let hdr = HdrDisplay::bt2020(DisplayViewer::hdr());
         assert_eq!((hdr.display.peak, hdr.display.adaptation, hdr.display.knee), (1000.0, 80.0, 0.6));
         // Below the knee (600 cd/m²) the model's luminance is kept: grey stays grey (BT.2020 rows sum to 1), and
         // far above an SDR peak.
@@ -464,7 +464,7 @@ mod tests {
         assert!(out.iter().all(|v| (v - 934.272).abs() < 0.05), "{out:?}");
         // Nothing above the peak, however bright; the clip is the bare model up to the peak.
         assert!(hdr.to_hdr([1e9, 1e8, 0.0]).iter().all(|&v| v <= 1000.0));
-        let clip = HdrDisplay::bt2020(Display { highlights: Highlights::Clip, ..Display::hdr() });
+        let clip = HdrDisplay::bt2020(DisplayViewer { highlights: Highlights::Clip, ..DisplayViewer::hdr() });
         assert_eq!(clip.to_hdr([2000.0; 3]), [1000.0; 3]);
         let at = clip.to_hdr([999.0; 3]);
         assert!(at.iter().all(|v| (v - 999.0).abs() < 1e-3), "{at:?}");
@@ -474,7 +474,7 @@ mod tests {
     fn hdr_viewer_sees_a_region_at_its_adaptation_at_that_level() {
         // Y = I_A = L_da = 80: shown at 80 cd/m²; a region at 1000 cd/m² shows (80 / 40)^0.69 = 1.613 times as
         // bright as for the SDR viewer at 40 (Eq. 4, 12: sigma_disp grows as L_da^0.69).
-        let (sdr, hdr) = (Display::default(), Display::hdr());
+        let (sdr, hdr) = (DisplayViewer::default(), DisplayViewer::hdr());
         let sigma = Receptor::CONE.half_saturation(80.0);
         let out = display_pixel([80.0; 3], 0.0, sigma, 1.0, 1.0, hdr.sigma());
         assert!(out.iter().all(|v| (v - 80.0).abs() < 1e-3), "{out:?}");
@@ -489,7 +489,7 @@ mod tests {
         // Key shown by the paper at 40 cd/m², gain 0.6, W = 100. A pixel at the key (base 40, y 40): r = 1, e = 0.6,
         // gain 0.6 * 100 / (24 + 100) = 0.483871. Base 4 (r = 0.1), y 4: e = 0.006, 0.6 / 100.024 = 0.0059986.
         // Base 400 (r = 10), y 400: e = 60, 6000 / 24100 = 0.248963. Base 40 with detail, y 80: 60 / 148 = 0.405405.
-        let key = Display::default().key(40.0, 40.0);
+        let key = DisplayViewer::default().key(40.0, 40.0);
         assert_eq!((key.paper, key.gain, key.white), (40.0, 0.6, 100.0));
         for (base, y, gain) in
             [(40.0, 40.0, 0.483_871), (4.0, 4.0, 0.005_998_6), (400.0, 400.0, 0.248_963), (40.0, 80.0, 0.405_405)]
@@ -498,7 +498,7 @@ mod tests {
             assert!((g / gain - 1.0).abs() < 1e-4, "{base}, {y}: {g}");
         }
         // The printed chain has no stage: every gain is 1 exactly.
-        let paper = Display { stage: Stage::Paper, ..Display::default() }.key(40.0, 40.0);
+        let paper = DisplayViewer { stage: Stage::Paper, ..DisplayViewer::default() }.key(40.0, 40.0);
         assert_eq!(paper, PictureKey::PAPER);
         assert!([1e-9, 0.3, 40.0, 1e9].iter().all(|&b| stage_gain(b, b, &paper) == 1.0));
     }
@@ -507,8 +507,8 @@ mod tests {
     fn the_paper_stage_reads_the_betas_the_other_way() {
         // Cones 5.83 and rods 2.0 for the printed chain (sigma_disp 74.317 at 40 cd/m²); 2.0 and 5.83 otherwise
         // (25.502): the cones' beta cancels from photopic results, the rods show 8.5 = (5.83 / 2)^2 times darker.
-        let paper = Display { stage: Stage::Paper, ..Display::default() };
-        assert!((paper.sigma() - 74.317).abs() < 1e-2 && (Display::default().sigma() - 25.502).abs() < 1e-2);
+        let paper = DisplayViewer { stage: Stage::Paper, ..DisplayViewer::default() };
+        assert!((paper.sigma() - 74.317).abs() < 1e-2 && (DisplayViewer::default().sigma() - 25.502).abs() < 1e-2);
         assert_eq!(Stage::Paper.receptors()[0].beta, 5.83);
         assert_eq!(Stage::Adapted.receptors()[1].beta, 5.83);
     }

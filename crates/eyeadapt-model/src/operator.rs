@@ -18,7 +18,7 @@
 //! - `blue_shift` (docs/model.md §12, a depiction convention): in step 3 the rods' light is drawn blue
 //!   ([`blueshift::rod_rgb`]) instead of achromatic.
 
-use crate::display::{self, Display};
+use crate::display::{self, DisplayViewer};
 use crate::filter::{AdaptationFilter, BilateralKernel};
 use crate::fov::FieldOfView;
 use crate::frame::{Frame, Plane};
@@ -41,7 +41,7 @@ pub struct StaticOperator {
     /// Rod constants (Eq. 3, 4).
     pub rod: Receptor,
     /// The display and its viewer (Eq. 12, 13).
-    pub display: Display,
+    pub display: DisplayViewer,
     /// The horizontal field of view the image spans (beyond the paper; used by `acuity` and `glare`).
     pub fov: FieldOfView,
     /// Acuity loss at low luminance (beyond the paper, [`acuity`]); off in the paper's model.
@@ -60,13 +60,13 @@ pub struct StaticOperator {
 
 impl Default for StaticOperator {
     fn default() -> Self {
-        Self::for_display(Display::default())
+        Self::for_display(DisplayViewer::default())
     }
 }
 
 impl StaticOperator {
     /// The default operator for `display`, with the cones and rods of its stage ([`display::Stage::receptors`]).
-    pub fn for_display(display: Display) -> Self {
+    pub fn for_display(display: DisplayViewer) -> Self {
         let [cone, rod] = display.stage.receptors();
         Self {
             sigma_s: SpatialSigma::default(),
@@ -115,7 +115,7 @@ impl StaticOperator {
     /// ([`display::Stage::Paper`]) and no fast gain (Eq. 15 alone). The paper's experiments (`validation`) run on
     /// it, the chain they were made for.
     pub fn printed_chain(&self) -> Self {
-        let display = Display { stage: display::Stage::Paper, ..self.display };
+        let display = DisplayViewer { stage: display::Stage::Paper, ..self.display };
         let [cone, rod] = display.stage.receptors();
         Self { display, cone, rod, fast_gain: false, ..*self }
     }
@@ -351,7 +351,8 @@ mod tests {
         // Y_out = 74.317 * 400 / 363.994 = 81.670. The display stage: its base is that 81.670, and so is the key's
         // (the scene is its own key), r = 1, 0.6 * 81.670 = 49.002, and 100 * 49.002 / 149.002 = 32.887.
         let scene = Frame::filled(16, 12, [400.0; 3]).unwrap();
-        let paper = StaticOperator::for_display(Display { stage: display::Stage::Paper, ..Display::default() });
+        let paper =
+            StaticOperator::for_display(DisplayViewer { stage: display::Stage::Paper, ..DisplayViewer::default() });
         for filter in [&Exact as &dyn AdaptationFilter, &BilateralGrid::forced()] {
             for (op, expected) in [(paper, 81.670), (StaticOperator::default(), 32.887)] {
                 let m = op.map(&scene, filter).unwrap();
@@ -401,7 +402,8 @@ mod tests {
             })
             .collect();
         let scene = Frame::new(w, h, pixels).unwrap();
-        let paper = StaticOperator::for_display(Display { stage: display::Stage::Paper, ..Display::default() });
+        let paper =
+            StaticOperator::for_display(DisplayViewer { stage: display::Stage::Paper, ..DisplayViewer::default() });
         let y = |op: &StaticOperator| -> Vec<f32> {
             op.map(&scene, &Exact).unwrap().display.pixels().iter().map(|&p| colour::photopic(p)).collect()
         };
@@ -440,7 +442,8 @@ mod tests {
         // docs/model.md §13, "Daylight": at a log-average of 5000 cd/m² the adapted stage shows this scene's texture
         // near the knee and its highlights above it; anchored, only the brightest 1.5% (here none of the texture)
         // lies above the knee, and the texture still shows brighter than the same scene at 10 cd/m².
-        let anchored = StaticOperator::for_display(Display { stage: display::Stage::Anchored, ..Display::default() });
+        let anchored =
+            StaticOperator::for_display(DisplayViewer { stage: display::Stage::Anchored, ..DisplayViewer::default() });
         let adapted = StaticOperator::default();
         let above_knee = |op: &StaticOperator, scene: &Frame| {
             let knee = op.display.knee * op.display.peak;
