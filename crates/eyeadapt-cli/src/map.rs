@@ -140,7 +140,7 @@ impl ImageKind {
         out: W,
         frame: Frame,
         display: &DisplayViewer,
-    ) -> std::result::Result<Written, eyeadapt_io::ErrorKind> {
+    ) -> std::result::Result<Written, eyeadapt_io::FileErrorKind> {
         Ok(match self {
             ImageKind::Sdr(f) => Written::Sdr { at_top: eyeadapt_io::encode_display_sdr(out, &frame, display, f)? },
             ImageKind::Exr => {

@@ -62,7 +62,7 @@ pub fn is_usage(e: &anyhow::Error) -> bool {
     e.is::<Usage>()
         || e.chain().any(|c| {
             c.downcast_ref::<eyeadapt_io::Error>()
-                .is_some_and(|io| matches!(io.kind, eyeadapt_io::ErrorKind::NoSuchSelection(_)))
+                .is_some_and(|io| matches!(io.kind, eyeadapt_io::FileErrorKind::NoSuchSelection(_)))
         })
 }
 

@@ -245,7 +245,7 @@ enum Backend {
 }
 
 /// An I/O error about the video as one message (its own source repeats it).
-fn flat(e: eyeadapt_io::ErrorKind) -> anyhow::Error {
+fn flat(e: eyeadapt_io::FileErrorKind) -> anyhow::Error {
     anyhow::anyhow!("{e}")
 }
 

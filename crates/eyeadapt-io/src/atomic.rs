@@ -1,16 +1,16 @@
 //! Atomic output: write a temporary file beside the target, flush it to disk, then rename it over the target, so
 //! a crash leaves either the old file or the complete new one, never half a file.
 
-use crate::error::{Error, ErrorKind, Result};
+use crate::error::{Error, FileErrorKind, Result};
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
 /// Write `path` atomically with `write`, which receives a buffered, seekable writer; returns what `write` returned.
 pub fn write_atomically<T>(
     path: &Path,
-    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> std::result::Result<T, ErrorKind>,
+    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> std::result::Result<T, FileErrorKind>,
 ) -> Result<T> {
-    let err = |k: ErrorKind| Error::new(path, k);
+    let err = |k: FileErrorKind| Error::new(path, k);
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -49,9 +49,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let target = dir.path().join("out.bin");
         std::fs::write(&target, b"old").unwrap();
-        let r = write_atomically(&target, |w| -> std::result::Result<(), ErrorKind> {
+        let r = write_atomically(&target, |w| -> std::result::Result<(), FileErrorKind> {
             w.write_all(b"half").unwrap();
-            Err(ErrorKind::Invalid("boom".into()))
+            Err(FileErrorKind::Invalid("boom".into()))
         });
         assert!(r.is_err());
         assert_eq!(std::fs::read(&target).unwrap(), b"old");

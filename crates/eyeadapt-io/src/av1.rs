@@ -7,7 +7,7 @@
 //! in full range (`1023 Y'`, `512 + 1023 C`) or narrow range (`64 + 876 Y'`, `512 + 896 C`, BT.2100 Table 9). For
 //! 4:2:0 the chroma is that of the mean R'G'B' of each 2×2 block (centred siting).
 
-use crate::error::{invalid, ErrorKind};
+use crate::error::{invalid, FileErrorKind};
 use crate::hdr_png::ContentLight;
 use crate::transfer::Transfer;
 use eyeadapt_model::colour::Chromaticities;
@@ -61,8 +61,8 @@ pub struct Encoder {
     settings: Settings,
 }
 
-fn rav1e_error(e: impl std::fmt::Display) -> ErrorKind {
-    ErrorKind::Io(std::io::Error::other(format!("AV1 encoder (rav1e): {e}")))
+fn rav1e_error(e: impl std::fmt::Display) -> FileErrorKind {
+    FileErrorKind::Io(std::io::Error::other(format!("AV1 encoder (rav1e): {e}")))
 }
 
 /// A chromaticity of AV1's HDR_MDCV metadata: 0.16 fixed point (AV1 spec, 6.7.4), not ST 2086's 0.00002 units.
@@ -72,7 +72,7 @@ fn point([x, y]: [f64; 2]) -> ChromaticityPoint {
 
 impl Encoder {
     /// Start an encoder.
-    pub fn new(s: Settings) -> Result<Self, ErrorKind> {
+    pub fn new(s: Settings) -> Result<Self, FileErrorKind> {
         // The time base is the duration of a frame, in seconds: 1000 / (1000 fps) keeps frame rates given to three
         // decimals exact.
         let (num, den) = match s.fps {
@@ -130,7 +130,7 @@ impl Encoder {
     }
 
     /// Encode one frame of display light (linear BT.2020 RGB, cd/m², `width` × `height` row by row).
-    pub fn send(&mut self, light: &[[f32; 3]]) -> Result<(), ErrorKind> {
+    pub fn send(&mut self, light: &[[f32; 3]]) -> Result<(), FileErrorKind> {
         let s = self.settings;
         if light.len() != s.width * s.height {
             return Err(invalid(format!("a frame of {} pixels, not {}x{}", light.len(), s.width, s.height)));
@@ -163,7 +163,7 @@ impl Encoder {
 
     /// The next encoded temporal unit, if one is ready (`None`: send another frame, or all are out after
     /// [`Encoder::flush`]).
-    pub fn receive(&mut self) -> Result<Option<Packet>, ErrorKind> {
+    pub fn receive(&mut self) -> Result<Option<Packet>, FileErrorKind> {
         loop {
             match self.context.receive_packet() {
                 Ok(p) => return Ok(Some(Packet { data: p.data, key: p.frame_type == FrameType::KEY })),

@@ -6,7 +6,7 @@
 //! workspace cannot call without `unsafe`.
 
 use crate::av1;
-use crate::error::ErrorKind;
+use crate::error::FileErrorKind;
 use crate::hdr_png::ContentLight;
 use crate::transfer::Transfer;
 use avif_serialize::constants::{ColorPrimaries, MatrixCoefficients, TransferCharacteristics};
@@ -30,7 +30,7 @@ pub fn encode<W: Write>(
     hdr: &HdrDisplay,
     transfer: Transfer,
     light: ContentLight,
-) -> Result<(), ErrorKind> {
+) -> Result<(), FileErrorKind> {
     let settings = av1::Settings {
         width,
         height,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 /// What went wrong with a file.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
-pub enum ErrorKind {
+pub enum FileErrorKind {
     /// The file is not a valid image of its format.
     #[error("invalid file: {0}")]
     Invalid(String),
@@ -33,12 +33,12 @@ pub struct Error {
     /// The file.
     pub path: PathBuf,
     /// What is wrong with it.
-    pub kind: ErrorKind,
+    pub kind: FileErrorKind,
 }
 
 impl Error {
     /// An error about `path`.
-    pub fn new(path: &Path, kind: ErrorKind) -> Self {
+    pub fn new(path: &Path, kind: FileErrorKind) -> Self {
         Self { path: path.to_owned(), kind }
     }
 }
@@ -46,14 +46,14 @@ impl Error {
 /// Result of a reader or writer.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Shorthand for an [`ErrorKind::Invalid`] without a path, for the decoders.
-pub(crate) fn invalid(why: impl Into<String>) -> ErrorKind {
-    ErrorKind::Invalid(why.into())
+/// Shorthand for an [`FileErrorKind::Invalid`] without a path, for the decoders.
+pub(crate) fn invalid(why: impl Into<String>) -> FileErrorKind {
+    FileErrorKind::Invalid(why.into())
 }
 
-/// An [`ErrorKind::NotHdr`] for `what` (e.g. "a PNG image"), which holds display values; names the formats read.
-pub(crate) fn not_hdr(what: &str) -> ErrorKind {
-    ErrorKind::NotHdr(format!(
+/// An [`FileErrorKind::NotHdr`] for `what` (e.g. "a PNG image"), which holds display values; names the formats read.
+pub(crate) fn not_hdr(what: &str) -> FileErrorKind {
+    FileErrorKind::NotHdr(format!(
         "{what}, which holds display values, not scene luminance: eyeadapt needs an HDR file (Radiance .hdr, \
          OpenEXR .exr, PFM, float TIFF, or a PQ or HLG PNG)"
     ))

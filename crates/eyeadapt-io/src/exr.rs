@@ -20,7 +20,7 @@ mod piz;
 mod scanline;
 mod yca;
 
-use crate::error::{invalid, ErrorKind};
+use crate::error::{invalid, FileErrorKind};
 use crate::limits::Limits;
 use exr::meta::header::Header;
 use exr::meta::{BlockDescription, MetaData};
@@ -95,13 +95,13 @@ pub struct Exr {
 /// What the exr crate says of a file that ends early ("reference to missing bytes", its name for an unexpected end).
 const EXR_UNEXPECTED_END: &str = "reference to missing bytes";
 
-fn exr_error(e: exr::error::Error) -> ErrorKind {
+fn exr_error(e: exr::error::Error) -> FileErrorKind {
     match e {
-        exr::error::Error::NotSupported(what) => ErrorKind::Unsupported(format!("OpenEXR {what}")),
+        exr::error::Error::NotSupported(what) => FileErrorKind::Unsupported(format!("OpenEXR {what}")),
         exr::error::Error::Invalid(what) if what == EXR_UNEXPECTED_END => {
             invalid("OpenEXR: truncated: the file ends before the data its header points to".to_string())
         }
-        exr::error::Error::Io(io) if io.kind() != std::io::ErrorKind::UnexpectedEof => ErrorKind::Io(io),
+        exr::error::Error::Io(io) if io.kind() != std::io::ErrorKind::UnexpectedEof => FileErrorKind::Io(io),
         other => invalid(format!("OpenEXR: {other}")),
     }
 }
@@ -171,7 +171,7 @@ struct Chosen {
 }
 
 /// The layer of `h` to read for `view` ([`layers::choose`]), its channels with their names in the file.
-fn pick_for_view(h: &Header, view: Option<&str>, layer: Option<&str>) -> std::result::Result<Chosen, ErrorKind> {
+fn pick_for_view(h: &Header, view: Option<&str>, layer: Option<&str>) -> std::result::Result<Chosen, FileErrorKind> {
     let (view, pairs) = view_channels(h, view);
     let short: Vec<String> = pairs.iter().map(|p| p.0.clone()).collect();
     let layers = layers::layers(&short);
@@ -214,28 +214,27 @@ fn part_list(parts: &[String]) -> String {
 
 /// The part to read and its layer: `part` by name, else for `view` the first part that holds it, else the first part
 /// that is not deep and holds `layer` (any picture if none is asked for).
-fn choose(meta: &MetaData, parts: &[String], select: &Select) -> std::result::Result<(usize, Chosen), ErrorKind> {
+fn choose(meta: &MetaData, parts: &[String], select: &Select) -> std::result::Result<(usize, Chosen), FileErrorKind> {
     let (part, view, layer) = (select.part, select.view, select.layer);
     let views = all_views(meta);
     let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
     if let Some(v) = view {
         if !views.iter().any(|x| x == v) {
-            return Err(ErrorKind::NoSuchSelection(format!("no view named '{v}' (views: {})", list(&views))));
+            return Err(FileErrorKind::NoSuchSelection(format!("no view named '{v}' (views: {})", list(&views))));
         }
     }
     let deep = |i: usize| match parts[i].as_str() {
-        "" => ErrorKind::Unsupported(format!("deep data (part {i})")),
-        name => ErrorKind::Unsupported(format!("deep data (part {i} '{name}')")),
+        "" => FileErrorKind::Unsupported(format!("deep data (part {i})")),
+        name => FileErrorKind::Unsupported(format!("deep data (part {i} '{name}')")),
     };
-    let in_part = |i: usize, e: ErrorKind| match e {
-        ErrorKind::Unsupported(why) => ErrorKind::Unsupported(format!("part {i} has {why}")),
+    let in_part = |i: usize, e: FileErrorKind| match e {
+        FileErrorKind::Unsupported(why) => FileErrorKind::Unsupported(format!("part {i} has {why}")),
         other => other,
     };
     if let Some(p) = part {
-        let i = parts
-            .iter()
-            .position(|n| n == p)
-            .ok_or_else(|| ErrorKind::NoSuchSelection(format!("no part named '{p}' (parts: {})", part_list(parts))))?;
+        let i = parts.iter().position(|n| n == p).ok_or_else(|| {
+            FileErrorKind::NoSuchSelection(format!("no part named '{p}' (parts: {})", part_list(parts)))
+        })?;
         let h = &meta.headers[i];
         if let Some(v) = view.filter(|v| !holds_view(h, v)) {
             return Err(invalid(format!("part '{p}' does not hold view '{v}'")));
@@ -260,7 +259,7 @@ fn choose(meta: &MetaData, parts: &[String], select: &Select) -> std::result::Re
         (_, [i]) => Err(chosen(*i).map(|_| ()).map_err(|e| in_part(*i, e)).unwrap_err()),
         (Some(l), _) => {
             // A part that has the layer says why it cannot be read (it holds no picture).
-            let holds = |e: &ErrorKind| matches!(e, ErrorKind::NoSuchSelection(m) if m.contains(" holds "));
+            let holds = |e: &FileErrorKind| matches!(e, FileErrorKind::NoSuchSelection(m) if m.contains(" holds "));
             if let Some(e) = candidates.iter().filter_map(|&i| chosen(i).err()).find(holds) {
                 return Err(e);
             }
@@ -272,9 +271,9 @@ fn choose(meta: &MetaData, parts: &[String], select: &Select) -> std::result::Re
             }
             all.sort();
             all.dedup();
-            Err(ErrorKind::NoSuchSelection(format!("no part has a layer named '{l}' (layers: {})", all.join(", "))))
+            Err(FileErrorKind::NoSuchSelection(format!("no part has a layer named '{l}' (layers: {})", all.join(", "))))
         }
-        (None, _) => Err(ErrorKind::Unsupported("no part with R, G, B or Y channels".into())),
+        (None, _) => Err(FileErrorKind::Unsupported("no part with R, G, B or Y channels".into())),
     }
 }
 
@@ -301,7 +300,7 @@ fn part_names(meta: &MetaData) -> Vec<String> {
 
 /// The size [`decode`] gives for `select`, from the file's headers alone: the display window, or the data window
 /// with [`Crop::Data`] (or where the two are the same).
-pub fn probe_size(path: &Path, select: Select) -> std::result::Result<(usize, usize), ErrorKind> {
+pub fn probe_size(path: &Path, select: Select) -> std::result::Result<(usize, usize), FileErrorKind> {
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(exr_error)?;
     let parts = part_names(&meta);
     let (index, _) = choose(&meta, &parts, &select)?;
@@ -315,7 +314,7 @@ pub fn probe_size(path: &Path, select: Select) -> std::result::Result<(usize, us
 }
 
 /// Decode one part of an OpenEXR file (see [`Select`]).
-pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Result<Exr, ErrorKind> {
+pub fn decode(path: &Path, select: Select, limits: &Limits) -> std::result::Result<Exr, FileErrorKind> {
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(exr_error)?;
     let parts = part_names(&meta);
     let (index, chosen) = choose(&meta, &parts, &select)?;
@@ -430,12 +429,12 @@ fn read_with_exr(
     meta: &MetaData,
     index: usize,
     pick: &Pick,
-) -> std::result::Result<Vec<[f32; 3]>, ErrorKind> {
+) -> std::result::Result<Vec<[f32; 3]>, FileErrorKind> {
     use exr::block::chunk::Chunk;
     use rayon::prelude::*;
 
     if meta.headers.iter().any(|h| h.deep) {
-        return Err(ErrorKind::Unsupported("multi-part files with deep parts".into()));
+        return Err(FileErrorKind::Unsupported("multi-part files with deep parts".into()));
     }
     let header = &meta.headers[index];
     let list = &header.channels.list;
@@ -453,10 +452,10 @@ fn read_with_exr(
         .map_err(exr_error)?;
     let mut pixels = crate::limits::black_pixels(w * h)?;
     let batch = BLOCKS_PER_THREAD * rayon::current_num_threads();
-    let mut next_batch = || -> std::result::Result<Vec<Chunk>, ErrorKind> {
+    let mut next_batch = || -> std::result::Result<Vec<Chunk>, FileErrorKind> {
         chunks.by_ref().take(batch).collect::<exr::error::Result<_>>().map_err(exr_error)
     };
-    let decode = |compressed: Vec<Chunk>| -> std::result::Result<Vec<BlockPixels>, ErrorKind> {
+    let decode = |compressed: Vec<Chunk>| -> std::result::Result<Vec<BlockPixels>, FileErrorKind> {
         compressed
             .into_par_iter()
             .map(|c| block_pixels(&decompress_chunk(c, &file_meta)?, header, &wanted, (w, h)))
@@ -480,7 +479,7 @@ fn read_with_exr(
 fn decompress_chunk(
     chunk: exr::block::chunk::Chunk,
     meta: &MetaData,
-) -> std::result::Result<exr::block::UncompressedBlock, ErrorKind> {
+) -> std::result::Result<exr::block::UncompressedBlock, FileErrorKind> {
     use exr::block::chunk::CompressedBlock;
     use exr::block::{BlockIndex, UncompressedBlock};
     let header = meta.headers.get(chunk.layer_index).ok_or_else(|| invalid("OpenEXR: chunk of no part"))?;
@@ -563,7 +562,7 @@ fn block_pixels(
     header: &Header,
     wanted: &[usize],
     (w, h): (usize, usize),
-) -> std::result::Result<BlockPixels, ErrorKind> {
+) -> std::result::Result<BlockPixels, FileErrorKind> {
     use exr::meta::attribute::SampleType;
     use half::slice::HalfFloatSliceExt;
     let outside = || invalid("OpenEXR block outside the data window");
@@ -609,7 +608,7 @@ fn read_subsampled(
     index: usize,
     pick: &Pick,
     chroma: Option<exr::meta::attribute::Chromaticities>,
-) -> std::result::Result<(Vec<[f32; 3]>, bool), ErrorKind> {
+) -> std::result::Result<(Vec<[f32; 3]>, bool), FileErrorKind> {
     let header = &meta.headers[index];
     let list = &header.channels.list;
     let find = |n: &str| list.iter().position(|c| c.name == *n).ok_or_else(|| invalid(format!("no channel {n}")));
@@ -623,7 +622,7 @@ fn read_subsampled(
                 let want = if i == y { (1, 1) } else { (2, 2) };
                 if sampling(i) != want {
                     let (sx, sy) = sampling(i);
-                    return Err(ErrorKind::Unsupported(format!(
+                    return Err(FileErrorKind::Unsupported(format!(
                         "luminance/chroma with {} sampled {sx}x{sy} (only Y at 1x1 with RY, BY at 2x2 is read)",
                         list[i].name
                     )));
@@ -650,7 +649,7 @@ fn read_subsampled(
             let wanted: Vec<usize> = pick.names().iter().map(|n| find(n)).collect::<std::result::Result<_, _>>()?;
             if let Some(&i) = wanted.iter().find(|&&i| sampling(i) != (1, 1)) {
                 let (sx, sy) = sampling(i);
-                return Err(ErrorKind::Unsupported(format!(
+                return Err(FileErrorKind::Unsupported(format!(
                     "OpenEXR channel {} sampled {sx}x{sy} (only luminance/chroma RY, BY are read subsampled)",
                     list[i].name
                 )));
@@ -673,7 +672,7 @@ pub fn encode<W: Write + Seek>(
     half: bool,
     white_luminance: Option<f32>,
     chromaticities: Option<Chromaticities>,
-) -> std::result::Result<(), ErrorKind> {
+) -> std::result::Result<(), FileErrorKind> {
     let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
         .into_iter()
         .map(|(name, v)| {

@@ -5,7 +5,7 @@
 //! The `png` crate reads these chunks but does not write them: the writer adds them as raw chunks, laid out as the
 //! PNG specification says (before `IDAT`).
 
-use crate::error::{invalid, ErrorKind};
+use crate::error::{invalid, FileErrorKind};
 use crate::transfer::Transfer;
 use crate::Limits;
 use eyeadapt_model::colour::Chromaticities;
@@ -87,13 +87,13 @@ pub fn encode_png<W: Write + Send>(
     hdr: &HdrDisplay,
     transfer: Transfer,
     light: ContentLight,
-) -> Result<(), ErrorKind> {
+) -> Result<(), FileErrorKind> {
     let tags = Tags { transfer, pq: (transfer == Transfer::Pq).then(|| (hdr.primaries(), hdr.display.peak, light)) };
     let mut enc = png::Encoder::new(out, width as u32, height as u32);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Sixteen);
     enc.set_compression(png::Compression::Fastest);
-    let png_error = |e: png::EncodingError| ErrorKind::Io(std::io::Error::other(e));
+    let png_error = |e: png::EncodingError| FileErrorKind::Io(std::io::Error::other(e));
     let mut writer = enc.write_header().map_err(png_error)?;
     // cICP: BT.2020 primaries, the transfer, matrix 0 (RGB), full range (PNG Third Edition, 11.3.2.6).
     let cicp = [PRIMARIES_BT2020, tags.transfer.code_point(), 0, 1];
@@ -154,7 +154,7 @@ fn primaries_of(code: u8) -> Option<Chromaticities> {
 
 /// Decode a PNG whose `cICP` chunk says PQ or HLG. A PNG without one (or with an SDR transfer) holds display
 /// values of unknown luminance and is refused as not HDR.
-pub fn decode_png(bytes: &[u8], limits: &Limits) -> Result<DecodedPng, ErrorKind> {
+pub fn decode_png(bytes: &[u8], limits: &Limits) -> Result<DecodedPng, FileErrorKind> {
     let png_error = |e: png::DecodingError| invalid(format!("PNG: {e}"));
     let bytes_allowed = usize::try_from(limits.max_samples.saturating_mul(2)).unwrap_or(usize::MAX);
     let mut decoder = png::Decoder::new_with_limits(std::io::Cursor::new(bytes), png::Limits { bytes: bytes_allowed });
@@ -166,13 +166,13 @@ pub fn decode_png(bytes: &[u8], limits: &Limits) -> Result<DecodedPng, ErrorKind
         return Err(crate::error::not_hdr("a PNG image without a cICP chunk"));
     };
     let Some(transfer) = Transfer::from_code_point(cicp.transfer_function) else {
-        return Err(ErrorKind::NotHdr(format!(
+        return Err(FileErrorKind::NotHdr(format!(
             "a PNG whose cICP chunk names transfer function {} (an SDR one): eyeadapt reads PQ (16) and HLG (18) PNGs",
             cicp.transfer_function
         )));
     };
     let primaries = primaries_of(cicp.color_primaries).ok_or_else(|| {
-        ErrorKind::Unsupported(format!(
+        FileErrorKind::Unsupported(format!(
             "cICP colour primaries {} (eyeadapt reads 1: BT.709, 9: BT.2020, 12: Display P3)",
             cicp.color_primaries
         ))
@@ -180,13 +180,13 @@ pub fn decode_png(bytes: &[u8], limits: &Limits) -> Result<DecodedPng, ErrorKind
     // The HLG EOTF's OOTF weighs the signal by BT.2020's luminance coefficients (BT.2100): other primaries under
     // HLG would be decoded to the wrong luminance.
     if transfer == Transfer::Hlg && cicp.color_primaries != 9 {
-        return Err(ErrorKind::Unsupported(format!(
+        return Err(FileErrorKind::Unsupported(format!(
             "an HLG PNG with cICP colour primaries {} (HLG is read with BT.2020 primaries, 9)",
             cicp.color_primaries
         )));
     }
     if !cicp.is_video_full_range_image {
-        return Err(ErrorKind::Unsupported("a narrow-range PNG (cICP full-range flag 0)".into()));
+        return Err(FileErrorKind::Unsupported("a narrow-range PNG (cICP full-range flag 0)".into()));
     }
     limits.check(width, height, 3)?;
     let (color, depth) = reader.output_color_type();

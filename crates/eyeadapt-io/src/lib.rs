@@ -47,7 +47,7 @@ use eyeadapt_test_data as test_data;
 pub mod tiff;
 pub mod transfer;
 
-pub use error::{Error, ErrorKind, Result};
+pub use error::{Error, FileErrorKind, Result};
 pub use exr::Crop;
 pub use limits::{Limits, DEFAULT_MAX_SAMPLES};
 pub use repair::Repaired;
@@ -196,10 +196,10 @@ pub fn probe_size(path: &Path, options: &ReadOptions) -> Result<(usize, usize)> 
 /// The bytes at the head of a file that its header must fit in (RGBE and PFM headers are text lines).
 const HEADER_BYTES: u64 = 1 << 20;
 
-fn probe(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result<(usize, usize), ErrorKind> {
+fn probe(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result<(usize, usize), FileErrorKind> {
     use std::io::{BufReader, Read};
     let file = std::fs::File::open(path)?;
-    let head = || -> std::result::Result<Vec<u8>, ErrorKind> {
+    let head = || -> std::result::Result<Vec<u8>, FileErrorKind> {
         let mut bytes = Vec::new();
         std::fs::File::open(path)?.take(HEADER_BYTES).read_to_end(&mut bytes)?;
         Ok(bytes)
@@ -223,7 +223,7 @@ fn probe(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result<
 
 /// The file's format from its first bytes; a selection only OpenEXR has is refused for the others.
 fn kind_of(path: &Path, options: &ReadOptions) -> Result<Kind> {
-    let err = |k: ErrorKind| Error::new(path, k);
+    let err = |k: FileErrorKind| Error::new(path, k);
     let mut head = [0u8; 4];
     {
         use std::io::Read;
@@ -242,7 +242,7 @@ fn kind_of(path: &Path, options: &ReadOptions) -> Result<Kind> {
     if !matches!(kind, Kind::Exr) {
         let asked = [("--part", &options.part), ("--view", &options.view), ("--layer", &options.layer)];
         if let Some((flag, _)) = asked.iter().find(|(_, v)| v.is_some()) {
-            return Err(err(ErrorKind::NoSuchSelection(format!(
+            return Err(err(FileErrorKind::NoSuchSelection(format!(
                 "{flag} is for OpenEXR files; this file has one image"
             ))));
         }
@@ -271,7 +271,7 @@ struct Raw {
     info: ImageInfo,
 }
 
-fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result<HdrImage, ErrorKind> {
+fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result<HdrImage, FileErrorKind> {
     let mut info = ImageInfo {
         format: String::new(),
         channels: vec!["R".into(), "G".into(), "B".into()],
@@ -435,7 +435,7 @@ fn sanitize(pixels: &mut [[f32; 3]]) -> Sanitized {
 }
 
 /// Sanitize, then convert to the working space.
-fn finish(mut raw: Raw) -> std::result::Result<HdrImage, ErrorKind> {
+fn finish(mut raw: Raw) -> std::result::Result<HdrImage, FileErrorKind> {
     let mut s = sanitize(&mut raw.pixels);
     let (matrix, source) = if let Some(said) = raw.xyz {
         // CIE XYZ to the working space without a white adaptation: XYZ's equal-energy "white" (1, 1, 1) is a
@@ -516,7 +516,7 @@ pub fn encode_display_sdr<W: std::io::Write + std::io::Seek + Send>(
     frame: &Frame,
     display: &DisplayViewer,
     format: SdrFormat,
-) -> std::result::Result<usize, ErrorKind> {
+) -> std::result::Result<usize, FileErrorKind> {
     let (w, h, display) = (frame.width(), frame.height(), *display);
     sdr::encode(out, w, h, frame.pixels(), format, move |run| display.run_to_sdr(run))
 }
@@ -532,7 +532,7 @@ pub fn encode_exr<W: std::io::Write + std::io::Seek>(
     out: W,
     frame: &Frame,
     white_luminance: Option<f32>,
-) -> std::result::Result<(), ErrorKind> {
+) -> std::result::Result<(), FileErrorKind> {
     let channel = |k: usize| frame.pixels().iter().map(|p| p[k]).collect::<Vec<f32>>();
     let channels = vec![("R", channel(0)), ("G", channel(1)), ("B", channel(2))];
     exr::encode(out, frame.width(), frame.height(), channels, true, white_luminance, None)
@@ -579,7 +579,7 @@ pub fn encode_display_hdr<W: std::io::Write + std::io::Seek + Send>(
     hdr: &HdrDisplay,
     transfer: Transfer,
     format: HdrFormat,
-) -> std::result::Result<hdr_png::ContentLight, ErrorKind> {
+) -> std::result::Result<hdr_png::ContentLight, FileErrorKind> {
     let (w, h) = (frame.width(), frame.height());
     let mut light = frame.into_pixels();
     let levels = hdr_png::to_display_light(&mut light, hdr);

@@ -1,7 +1,7 @@
 //! Portable Float Map reader: `PF` (RGB) and `Pf` (grey) with f32 samples, and their half-float variants `PH` / `Ph`
 //! (PHM); either byte order (negative scale = little-endian), rows stored bottom-up, `#` comment lines in the header.
 
-use crate::error::{invalid, ErrorKind};
+use crate::error::{invalid, FileErrorKind};
 use crate::limits::Limits;
 
 /// A decoded PFM: linear RGB, top row first.
@@ -33,15 +33,15 @@ struct Header {
 }
 
 /// Width and height from the header at the start of `bytes` (the samples need not follow).
-pub fn probe_size(bytes: &[u8]) -> Result<(usize, usize), ErrorKind> {
+pub fn probe_size(bytes: &[u8]) -> Result<(usize, usize), FileErrorKind> {
     let h = header(bytes)?;
     Ok((h.width, h.height))
 }
 
-fn header(bytes: &[u8]) -> Result<Header, ErrorKind> {
+fn header(bytes: &[u8]) -> Result<Header, FileErrorKind> {
     // Three whitespace-separated tokens after the magic, then exactly one whitespace byte.
     let mut pos = 0;
-    let mut token = || -> Result<String, ErrorKind> {
+    let mut token = || -> Result<String, FileErrorKind> {
         loop {
             while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
                 pos += 1;
@@ -82,7 +82,7 @@ fn header(bytes: &[u8]) -> Result<Header, ErrorKind> {
 }
 
 /// Decode a PFM held in memory.
-pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
+pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, FileErrorKind> {
     let Header { grey, half, width, height, scale, end: pos } = header(bytes)?;
     let channels = if grey { 1 } else { 3 };
     limits.check(width, height, channels)?;
@@ -109,7 +109,7 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Pfm, ErrorKind> {
     let mut pixels = Vec::new();
     pixels
         .try_reserve_exact(width * height)
-        .map_err(|_| ErrorKind::TooLarge(format!("cannot allocate {width}x{height}")))?;
+        .map_err(|_| FileErrorKind::TooLarge(format!("cannot allocate {width}x{height}")))?;
     for y in (0..height).rev() {
         for x in 0..width {
             let i = (y * width + x) * channels;
@@ -154,7 +154,7 @@ mod tests {
     fn truncated_and_huge_files_are_errors() {
         assert!(decode(b"PF\n4 4\n-1\n\0\0\0\0", &Limits::default()).is_err());
         let huge = decode(b"PF\n100000 100000\n-1\n", &Limits::default());
-        assert!(matches!(huge, Err(ErrorKind::TooLarge(_))));
+        assert!(matches!(huge, Err(FileErrorKind::TooLarge(_))));
         assert!(decode(b"P6\n1 1\n255\n", &Limits::default()).is_err());
     }
 }

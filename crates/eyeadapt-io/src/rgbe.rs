@@ -2,7 +2,7 @@
 //! strings, and new-style RLE, old-style RLE and flat scanlines (Ward, "Real Pixels", Graphics Gems II; Radiance
 //! `ray/src/common/color.c`).
 
-use crate::error::{invalid, ErrorKind};
+use crate::error::{invalid, FileErrorKind};
 use crate::limits::Limits;
 use eyeadapt_model::colour::Chromaticities;
 use rayon::prelude::*;
@@ -44,14 +44,14 @@ struct Header {
 }
 
 /// Width and height from the header at the start of `bytes` (the scanlines need not follow).
-pub fn probe_size(bytes: &[u8]) -> Result<(usize, usize), ErrorKind> {
+pub fn probe_size(bytes: &[u8]) -> Result<(usize, usize), FileErrorKind> {
     let h = header(bytes)?;
     Ok((h.orientation.width, h.orientation.height))
 }
 
-fn header(bytes: &[u8]) -> Result<Header, ErrorKind> {
+fn header(bytes: &[u8]) -> Result<Header, FileErrorKind> {
     let mut pos = 0;
-    let mut line = || -> Result<&[u8], ErrorKind> {
+    let mut line = || -> Result<&[u8], FileErrorKind> {
         let rest = &bytes[pos.min(bytes.len())..];
         let end = rest.iter().position(|&b| b == b'\n').ok_or_else(|| invalid("truncated RGBE header"))?;
         pos += end + 1;
@@ -73,7 +73,7 @@ fn header(bytes: &[u8]) -> Result<Header, ErrorKind> {
             match v.trim() {
                 "32-bit_rle_rgbe" => xyz = false,
                 "32-bit_rle_xyze" => xyz = true,
-                other => return Err(ErrorKind::Unsupported(format!("RGBE FORMAT={other}"))),
+                other => return Err(FileErrorKind::Unsupported(format!("RGBE FORMAT={other}"))),
             }
         } else if let Some(v) = l.strip_prefix("EXPOSURE=") {
             let e: f64 = v.trim().parse().map_err(|_| invalid(format!("bad EXPOSURE line '{l}'")))?;
@@ -99,18 +99,18 @@ fn header(bytes: &[u8]) -> Result<Header, ErrorKind> {
 }
 
 /// Decode a whole RGBE file held in memory.
-pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Rgbe, ErrorKind> {
+pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Rgbe, FileErrorKind> {
     let Header { xyz, exposure, primaries, primaries_ignored, resolution: res, orientation: orient, end: pos } =
         header(bytes)?;
     limits.check(orient.width, orient.height, 3)?;
     let mut out = Vec::new();
     out.try_reserve_exact(orient.width * orient.height)
-        .map_err(|_| ErrorKind::TooLarge(format!("cannot allocate {}x{}", orient.width, orient.height)))?;
+        .map_err(|_| FileErrorKind::TooLarge(format!("cannot allocate {}x{}", orient.width, orient.height)))?;
     out.resize(orient.width * orient.height, [0.0f32; 3]);
     let data = &bytes[pos.min(bytes.len())..];
     let in_scanline = |s: usize| {
-        move |e: ErrorKind| match e {
-            ErrorKind::Invalid(why) => invalid(format!("scanline {s} of {}: {why}", orient.scans)),
+        move |e: FileErrorKind| match e {
+            FileErrorKind::Invalid(why) => invalid(format!("scanline {s} of {}: {why}", orient.scans)),
             other => other,
         }
     };
@@ -127,7 +127,7 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Rgbe, ErrorKind> {
                     for (p, rgbe) in scan.iter().enumerate() {
                         row[orient.index(s, p) - y * w] = table.to_float(*rgbe);
                     }
-                    Ok::<(), ErrorKind>(())
+                    Ok::<(), FileErrorKind>(())
                 },
             )?;
             "RLE"
@@ -267,7 +267,7 @@ impl Orientation {
     }
 }
 
-fn take<'a>(data: &mut &'a [u8], n: usize) -> Result<&'a [u8], ErrorKind> {
+fn take<'a>(data: &mut &'a [u8], n: usize) -> Result<&'a [u8], FileErrorKind> {
     if data.len() < n {
         return Err(invalid("truncated pixel data"));
     }
@@ -277,7 +277,7 @@ fn take<'a>(data: &mut &'a [u8], n: usize) -> Result<&'a [u8], ErrorKind> {
 }
 
 /// Read one scanline into `scan`; returns its encoding.
-fn read_scanline(data: &mut &[u8], scan: &mut [[u8; 4]]) -> Result<&'static str, ErrorKind> {
+fn read_scanline(data: &mut &[u8], scan: &mut [[u8; 4]]) -> Result<&'static str, FileErrorKind> {
     let len = scan.len();
     let head = take(data, 4)?;
     if (8..0x8000).contains(&len) && head[0] == 2 && head[1] == 2 && head[2] & 0x80 == 0 {
@@ -383,7 +383,7 @@ mod tests {
         let expect = (10.5f32) * 2f32.powi(130 - 136);
         assert!(img.pixels.iter().all(|p| (p[0] - expect).abs() < 1e-9));
         let cut = file("-Y 1 +X 8", &body[..body.len() - 1]);
-        assert!(matches!(decode(&cut, &Limits::default()), Err(ErrorKind::Invalid(_))));
+        assert!(matches!(decode(&cut, &Limits::default()), Err(FileErrorKind::Invalid(_))));
         assert!(decode(&file("-Y 0 +X 8", &body), &Limits::default()).is_err());
         assert!(decode(&file("-Y 1 +Y 8", &body), &Limits::default()).is_err());
     }

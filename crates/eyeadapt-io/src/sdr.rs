@@ -1,7 +1,7 @@
 //! SDR encoders: display-relative linear RGB in [0, 1] to sRGB-encoded PNG (8/16 bit, with an sRGB chunk),
 //! JPEG and 16-bit TIFF.
 
-use crate::error::ErrorKind;
+use crate::error::FileErrorKind;
 use eyeadapt_model::display::{SRGB_GAMMA, SRGB_LINEAR_LIMIT, SRGB_LINEAR_SLOPE, SRGB_OFFSET, SRGB_SCALE};
 use eyeadapt_model::{fastmath, schedule};
 use image::ImageEncoder;
@@ -144,8 +144,8 @@ fn at_top<T: PartialEq + Copy>(codes: &[T], top: T) -> usize {
     codes.chunks_exact(3).filter(|c| c.contains(&top)).count()
 }
 
-fn image_error(e: image::ImageError) -> ErrorKind {
-    ErrorKind::Io(std::io::Error::other(e))
+fn image_error(e: image::ImageError) -> FileErrorKind {
+    FileErrorKind::Io(std::io::Error::other(e))
 }
 
 /// Bytes of codes per band of the PNG writer (about a megabyte: many rows, few bands in memory).
@@ -183,7 +183,7 @@ pub fn encode<W: Write + Seek + Send>(
     pixels: &[[f32; 3]],
     format: SdrFormat,
     relative: impl Fn(&mut [[f32; 3]]) + Sync + Copy,
-) -> Result<usize, ErrorKind> {
+) -> Result<usize, FileErrorKind> {
     let (w, h) = (width as u32, height as u32);
     let table = Codes8::new(); // once, not per band
     let eight = |band: &[[f32; 3]]| {
@@ -202,7 +202,7 @@ pub fn encode<W: Write + Seek + Send>(
             enc.set_color(png::ColorType::Rgb);
             enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
             enc.set_compression(png::Compression::Fastest);
-            let png_error = |e: png::EncodingError| ErrorKind::Io(std::io::Error::other(e));
+            let png_error = |e: png::EncodingError| FileErrorKind::Io(std::io::Error::other(e));
             let is8 = format == SdrFormat::Png8;
             enc.set_depth(if is8 { png::BitDepth::Eight } else { png::BitDepth::Sixteen });
             let mut writer = enc.write_header().map_err(png_error)?;

@@ -3,12 +3,12 @@
 //! grey (BlackIsZero, replicated to RGB); stripped or tiled, chunky or planar, in either byte order, classic TIFF or
 //! BigTIFF, with every compression and predictor the `tiff` crate decodes (the floating-point predictor included).
 //!
-//! Refused: integer samples ([`ErrorKind::NotHdr`]: display values), SGI LogLuv (no maintained Rust decoder; the
+//! Refused: integer samples ([`FileErrorKind::NotHdr`]: display values), SGI LogLuv (no maintained Rust decoder; the
 //! message says how to convert), other photometric interpretations and the one layout the crate decodes wrongly
-//! ([`ErrorKind::Unsupported`]). Sizes are checked against [`Limits`] and the file's length before anything is
+//! ([`FileErrorKind::Unsupported`]). Sizes are checked against [`Limits`] and the file's length before anything is
 //! decoded, and the crate decodes under limits of its own set from them.
 
-use crate::error::{invalid, not_hdr, ErrorKind};
+use crate::error::{invalid, not_hdr, FileErrorKind};
 use crate::limits::Limits;
 use std::io::Cursor;
 use tiff::decoder::{ChunkType, Decoder, DecodingResult};
@@ -44,12 +44,12 @@ const PHOTOMETRIC: u16 = 262;
 const ICC_PROFILE: u16 = 34675;
 
 /// Decode the first image of a TIFF held in memory.
-pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Tiff, ErrorKind> {
+pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Tiff, FileErrorKind> {
     let tags = first_ifd(bytes).unwrap_or_default();
     let tag = |t: u16| tags.iter().find(|e| e.0 == t).and_then(|e| e.1);
     let (compression, photometric) = (tag(COMPRESSION), tag(PHOTOMETRIC));
     if matches!(compression, Some(34676 | 34677)) || matches!(photometric, Some(32844 | 32845)) {
-        return Err(ErrorKind::Unsupported(format!(
+        return Err(FileErrorKind::Unsupported(format!(
             "TIFF: SGI LogLuv encoding (compression {}, photometric {}) is not read: there is no maintained Rust \
              decoder; convert the file to OpenEXR first, e.g. `oiiotool IN.tif -o OUT.exr` or \
              `pfsin IN.tif | pfsout OUT.exr`",
@@ -71,8 +71,8 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Tiff, ErrorKind> {
         1 => return Err(not_hdr(&format!("{} {bits}-bit integer TIFF image", article(bits)))),
         2 => return Err(not_hdr(&format!("{} {bits}-bit signed integer TIFF image", article(bits)))),
         3 if matches!(bits, 16 | 32 | 64) => {}
-        3 => return Err(ErrorKind::Unsupported(format!("TIFF: {bits}-bit floats (16, 32 and 64 bits are read)"))),
-        f => return Err(ErrorKind::Unsupported(format!("TIFF: sample format {f} (IEEE floats are read)"))),
+        3 => return Err(FileErrorKind::Unsupported(format!("TIFF: {bits}-bit floats (16, 32 and 64 bits are read)"))),
+        f => return Err(FileErrorKind::Unsupported(format!("TIFF: sample format {f} (IEEE floats are read)"))),
     }
     let photometric = d.get_tag_unsigned::<u32>(Tag::PhotometricInterpretation).map_err(error)?;
     let base: &[&str] = match photometric {
@@ -123,7 +123,7 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Tiff, ErrorKind> {
     };
     if !planar && n < samples && !predicted.is_empty() {
         // tiff 0.11 drops such samples from a chunky row before it undoes the predictor, which needs all of them.
-        return Err(ErrorKind::Unsupported(format!(
+        return Err(FileErrorKind::Unsupported(format!(
             "TIFF: {samples} interleaved samples per pixel{predicted}, of which {n} are read: the `tiff` crate \
              decodes this layout wrongly (such a file is read when planar, without a predictor, or with alpha as its \
              only extra sample)"
@@ -177,7 +177,7 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<Tiff, ErrorKind> {
     }
     let at = |i: usize, c: usize| if planar { values[c * area + i] } else { values[i * n + c] };
     let mut pixels = Vec::new();
-    pixels.try_reserve_exact(area).map_err(|_| ErrorKind::TooLarge(format!("cannot allocate {w}x{h}")))?;
+    pixels.try_reserve_exact(area).map_err(|_| FileErrorKind::TooLarge(format!("cannot allocate {w}x{h}")))?;
     if base.len() == 1 {
         pixels.extend((0..area).map(|i| [at(i, 0); 3]));
     } else {
@@ -198,16 +198,16 @@ fn article(bits: u16) -> &'static str {
 /// The `tiff` crate's error as ours: what the file lacks or breaks is invalid, what the crate cannot decode is
 /// unsupported.
 /// The `tiff` crate's error as this crate's.
-pub(crate) fn error(e: TiffError) -> ErrorKind {
+pub(crate) fn error(e: TiffError) -> FileErrorKind {
     match e {
-        TiffError::UnsupportedError(u) => ErrorKind::Unsupported(format!("TIFF: {u}")),
-        TiffError::LimitsExceeded => ErrorKind::TooLarge("TIFF: over the decoder's memory limit".into()),
+        TiffError::UnsupportedError(u) => FileErrorKind::Unsupported(format!("TIFF: {u}")),
+        TiffError::LimitsExceeded => FileErrorKind::TooLarge("TIFF: over the decoder's memory limit".into()),
         e => invalid(format!("TIFF: {e}")),
     }
 }
 
-fn unsupported_photometric(p: u32) -> ErrorKind {
-    ErrorKind::Unsupported(format!(
+fn unsupported_photometric(p: u32) -> FileErrorKind {
+    FileErrorKind::Unsupported(format!(
         "TIFF: photometric interpretation {}: only RGB and grey (BlackIsZero) float TIFF are read",
         photometric_name(p)
     ))
@@ -411,7 +411,9 @@ mod tests {
         for predictor in [2, 3] {
             let file = crafted(1, 1, &[1.0; 4], &[rgbx.as_slice(), &[(Tag::Predictor, predictor)]].concat());
             match decode(&file, &Limits::default()) {
-                Err(ErrorKind::Unsupported(m)) => assert!(m.contains("4 interleaved samples per pixel with"), "{m}"),
+                Err(FileErrorKind::Unsupported(m)) => {
+                    assert!(m.contains("4 interleaved samples per pixel with"), "{m}")
+                }
                 other => panic!("predictor {predictor}: {other:?}"),
             }
         }
@@ -451,7 +453,7 @@ mod tests {
             (signed, "a 16-bit signed integer TIFF image"),
         ] {
             match decode(&file, &Limits::default()) {
-                Err(ErrorKind::NotHdr(m)) => {
+                Err(FileErrorKind::NotHdr(m)) => {
                     assert!(m.starts_with(&format!("{what}, which holds display values")), "{m}");
                     assert!(m.contains("float TIFF"), "{m}");
                 }
@@ -469,7 +471,7 @@ mod tests {
             [(Tag::PhotometricInterpretation, 2), (Tag::Compression, 34676), (Tag::SampleFormat, 1)],
         ] {
             match decode(&crafted(3, 2, &[0.0; 2], &tags), &Limits::default()) {
-                Err(ErrorKind::Unsupported(m)) => {
+                Err(FileErrorKind::Unsupported(m)) => {
                     assert!(m.contains("SGI LogLuv") && m.contains("oiiotool") && m.contains("pfsout"), "{m}")
                 }
                 other => panic!("{tags:?}: {other:?}"),
@@ -477,7 +479,7 @@ mod tests {
         }
         let real = std::fs::read(test_data::corpus().join("tiff/libtiff_logluv-3c-16b.tiff")).unwrap();
         match decode(&real, &Limits::default()) {
-            Err(ErrorKind::Unsupported(m)) => {
+            Err(FileErrorKind::Unsupported(m)) => {
                 assert!(m.contains("compression SGILOG, photometric LogLuv (32845)"), "{m}")
             }
             other => panic!("{other:?}"),
@@ -489,14 +491,16 @@ mod tests {
         for (photometric, name) in [(0, "WhiteIsZero (0)"), (3, "palette (3)"), (5, "CMYK (5)"), (32803, "CFA")] {
             let file = crafted(2, 2, &[1.0; 4], &[(Tag::PhotometricInterpretation, photometric)]);
             match decode(&file, &Limits::default()) {
-                Err(ErrorKind::Unsupported(m)) => {
+                Err(FileErrorKind::Unsupported(m)) => {
                     assert!(m.contains(&format!("photometric interpretation {name}")), "{m}")
                 }
                 other => panic!("{name}: {other:?}"),
             }
         }
         let ycbcr = crafted(1, 1, &[1.0; 3], &[(Tag::PhotometricInterpretation, 6), (Tag::SamplesPerPixel, 3)]);
-        assert!(matches!(decode(&ycbcr, &Limits::default()), Err(ErrorKind::Unsupported(m)) if m.contains("YCbCr")));
+        assert!(
+            matches!(decode(&ycbcr, &Limits::default()), Err(FileErrorKind::Unsupported(m)) if m.contains("YCbCr"))
+        );
     }
 
     #[test]
@@ -504,21 +508,21 @@ mod tests {
         let limits = Limits::default();
         let claim = |n: u32| [(Tag::ImageWidth, n), (Tag::ImageLength, n), (Tag::RowsPerStrip, n)];
         let huge = crafted(2, 2, &[1.0; 4], &claim(100_000));
-        assert!(matches!(decode(&huge, &limits), Err(ErrorKind::TooLarge(_))));
+        assert!(matches!(decode(&huge, &limits), Err(FileErrorKind::TooLarge(_))));
         let small = Limits { max_samples: 15 };
-        assert!(matches!(decode(&crafted(4, 4, &[1.0; 16], &[]), &small), Err(ErrorKind::TooLarge(_))));
+        assert!(matches!(decode(&crafted(4, 4, &[1.0; 16], &[]), &small), Err(FileErrorKind::TooLarge(_))));
         assert!(decode(&crafted(4, 4, &[1.0; 16], &[]), &Limits { max_samples: 16 }).is_ok());
         // Within the limits but not within what 16 stored samples can decode to.
         let lying = crafted(2, 2, &[1.0; 4], &claim(2000));
         match decode(&lying, &limits) {
-            Err(ErrorKind::Invalid(m)) => assert!(m.contains("stored bytes can hold"), "{m}"),
+            Err(FileErrorKind::Invalid(m)) => assert!(m.contains("stored bytes can hold"), "{m}"),
             other => panic!("{other:?}"),
         }
         // A one-pixel image in tiles far larger than it: the tiles' area is what the decoder works on.
         let tiled = |size: u32| crafted(1, 1, &[1.0; 16], &[(Tag::TileWidth, size), (Tag::TileLength, size)]);
-        assert!(matches!(decode(&tiled(1 << 16), &limits), Err(ErrorKind::TooLarge(_))));
+        assert!(matches!(decode(&tiled(1 << 16), &limits), Err(FileErrorKind::TooLarge(_))));
         match decode(&tiled(1 << 12), &limits) {
-            Err(ErrorKind::Invalid(m)) => assert!(m.contains("stored bytes can hold"), "{m}"),
+            Err(FileErrorKind::Invalid(m)) => assert!(m.contains("stored bytes can hold"), "{m}"),
             other => panic!("{other:?}"),
         }
         let t = decode(&tiled(16), &limits).unwrap();
@@ -535,7 +539,7 @@ mod tests {
             assert!(decode(&file, &Limits::default()).is_ok());
             for n in 0..file.len() {
                 match decode(&file[..n], &Limits::default()) {
-                    Err(ErrorKind::Invalid(m)) => assert!(m.starts_with("TIFF: "), "{n}: {m}"),
+                    Err(FileErrorKind::Invalid(m)) => assert!(m.starts_with("TIFF: "), "{n}: {m}"),
                     other => panic!("{n} of {} bytes: {other:?}", file.len()),
                 }
             }
@@ -629,6 +633,6 @@ mod tests {
             }
         }
         let grey = decode(&std::fs::read(dir.join("grey_u8.tif")).unwrap(), &Limits::default());
-        assert!(matches!(grey, Err(ErrorKind::NotHdr(m)) if m.starts_with("an 8-bit integer TIFF image")));
+        assert!(matches!(grey, Err(FileErrorKind::NotHdr(m)) if m.starts_with("an 8-bit integer TIFF image")));
     }
 }

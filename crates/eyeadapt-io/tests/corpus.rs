@@ -69,7 +69,10 @@ fn the_corpus_holds_every_reader_codec_and_layout() {
         match eyeadapt_io::read(&path, &Default::default()) {
             Ok(image) => have.extend(features(&path, &image)),
             Err(e) if name.starts_with("edge/exr_damaged_openexr/") => {
-                assert!(matches!(e.kind, eyeadapt_io::ErrorKind::Invalid(_) | eyeadapt_io::ErrorKind::TooLarge(_)));
+                assert!(matches!(
+                    e.kind,
+                    eyeadapt_io::FileErrorKind::Invalid(_) | eyeadapt_io::FileErrorKind::TooLarge(_)
+                ));
                 broken_exr += 1;
             }
             Err(e) if name.ends_with(".hdr") && e.to_string().contains("truncated") => truncated_rgbe += 1,
@@ -77,9 +80,11 @@ fn the_corpus_holds_every_reader_codec_and_layout() {
             // and the CLI's tests check how).
             Err(_) if name.starts_with("edge/") => {}
             // Refused on purpose: an 8-bit TIFF holds display values, LogLuv has no maintained decoder.
-            Err(e) if name == "tiff/grey_u8.tif" => assert!(matches!(e.kind, eyeadapt_io::ErrorKind::NotHdr(_)), "{e}"),
+            Err(e) if name == "tiff/grey_u8.tif" => {
+                assert!(matches!(e.kind, eyeadapt_io::FileErrorKind::NotHdr(_)), "{e}")
+            }
             Err(e) if name.contains("logluv") => {
-                assert!(matches!(e.kind, eyeadapt_io::ErrorKind::Unsupported(_)), "{e}")
+                assert!(matches!(e.kind, eyeadapt_io::FileErrorKind::Unsupported(_)), "{e}")
             }
             Err(e) => panic!("{name}: a corpus file that should read does not: {e}"),
         }

@@ -13,7 +13,7 @@ pub fn to_py(e: anyhow::Error) -> PyErr {
         return PyValueError::new_err(message);
     }
     if let Some(file) = e.chain().find_map(|c| c.downcast_ref::<eyeadapt_io::Error>()) {
-        if let eyeadapt_io::ErrorKind::Io(io) = &file.kind {
+        if let eyeadapt_io::FileErrorKind::Io(io) = &file.kind {
             if let Some(errno) = io.raw_os_error() {
                 // (errno, strerror, filename): Python picks the subclass, FileNotFoundError for ENOENT, and words
                 // it as its own errors are worded.

@@ -297,7 +297,7 @@ fn unknown_views_are_listed_and_deep_views_refused() {
     let err = exr_view(&common::data("stills/exr_codecs/tahoe128_zip.exr"), Some("left")).unwrap_err().to_string();
     assert!(err.ends_with("no view named 'left' (views: none)"), "{err}");
     let err = exr_view(&edge("exr_openexr_tests/11.deep.exr"), None).unwrap_err();
-    assert!(matches!(err.kind, eyeadapt_io::ErrorKind::Unsupported(_)), "{err}");
+    assert!(matches!(err.kind, eyeadapt_io::FileErrorKind::Unsupported(_)), "{err}");
     assert!(err.to_string().ends_with("deep data (part 0)"), "{err}");
     if !common::full("edge/exr_layout/deep_Stereo_Trunks_multipart.exr") {
         return;
@@ -306,7 +306,7 @@ fn unknown_views_are_listed_and_deep_views_refused() {
     let deep = edge("exr_layout/deep_Stereo_Trunks_multipart.exr");
     for (view, part) in [(None, "part 0 'rgba.left'"), (Some("right"), "part 1 'rgba.right'")] {
         let err = exr_view(&deep, view).unwrap_err();
-        assert!(matches!(err.kind, eyeadapt_io::ErrorKind::Unsupported(_)), "{err}");
+        assert!(matches!(err.kind, eyeadapt_io::FileErrorKind::Unsupported(_)), "{err}");
         assert!(err.to_string().ends_with(&format!("deep data ({part})")), "{err}");
     }
 }

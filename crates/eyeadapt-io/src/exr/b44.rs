@@ -12,7 +12,7 @@
 //! files, bit for bit.
 
 use super::block::ChannelLayout;
-use crate::error::{invalid, ErrorKind};
+use crate::error::{invalid, FileErrorKind};
 use half::f16;
 
 /// `s[target] = s[source] + difference` for the 15 samples after the first, in the order the differences are
@@ -69,7 +69,7 @@ fn to_linear(h: u16) -> u16 {
 
 /// Decode a B44/B44A block whose channels have the given layouts; returns each channel's samples, row-major at
 /// its own resolution.
-pub(super) fn decode(data: &[u8], layout: &[ChannelLayout]) -> Result<Vec<Vec<f32>>, ErrorKind> {
+pub(super) fn decode(data: &[u8], layout: &[ChannelLayout]) -> Result<Vec<Vec<f32>>, FileErrorKind> {
     let short = || invalid("B44 data shorter than its channels need");
     let mut rest = data;
     let mut out = Vec::with_capacity(layout.len());

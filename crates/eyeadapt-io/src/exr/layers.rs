@@ -6,7 +6,7 @@
 //! `ViewLayer.Depth`, …; Nuke and Houdini `layer.red` or `layer.R`. The channels are stored in alphabetical order,
 //! so the first layer with colour is rarely the beauty pass (Blender's AO comes before Combined).
 
-use crate::error::ErrorKind;
+use crate::error::FileErrorKind;
 
 /// Channels that share a name prefix, in the order of the file (channel names without the view component).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -154,13 +154,13 @@ impl Reason {
 
 /// The layer to read of `layers` and its channels: `asked` by its full name or, if it names one layer alone, by
 /// its last components (`Combined` for `ViewLayer.Combined`); else by the order of [`Reason`].
-pub(super) fn choose(layers: &[Layer], asked: Option<&str>) -> Result<(usize, Pick, Reason), ErrorKind> {
+pub(super) fn choose(layers: &[Layer], asked: Option<&str>) -> Result<(usize, Pick, Reason), FileErrorKind> {
     let picks: Vec<Option<Pick>> = layers.iter().map(Layer::pick).collect();
     if let Some(asked) = asked {
         let i = find(layers, asked)?;
         return match &picks[i] {
             Some(p) => Ok((i, p.clone(), Reason::Asked)),
-            None => Err(ErrorKind::NoSuchSelection(format!(
+            None => Err(FileErrorKind::NoSuchSelection(format!(
                 "layer '{}' holds {}, not R, G, B or Y (layers: {})",
                 layers[i].display_name(),
                 layers[i].channels.join(","),
@@ -181,12 +181,12 @@ pub(super) fn choose(layers: &[Layer], asked: Option<&str>) -> Result<(usize, Pi
         })
         .or_else(|| all.clone().find(|i| picks[*i].is_some()).map(|i| (i, Reason::Luminance)));
     let (i, reason) =
-        found.ok_or_else(|| ErrorKind::Unsupported(format!("no R, G, B or Y channels ({})", list(layers))))?;
+        found.ok_or_else(|| FileErrorKind::Unsupported(format!("no R, G, B or Y channels ({})", list(layers))))?;
     Ok((i, picks[i].clone().expect("found by its pick"), reason))
 }
 
 /// The index of the layer `asked` names (see [`choose`]).
-fn find(layers: &[Layer], asked: &str) -> Result<usize, ErrorKind> {
+fn find(layers: &[Layer], asked: &str) -> Result<usize, FileErrorKind> {
     if let Some(i) = layers.iter().position(|l| l.name == asked) {
         return Ok(i);
     }
@@ -194,10 +194,10 @@ fn find(layers: &[Layer], asked: &str) -> Result<usize, ErrorKind> {
     let matching: Vec<usize> = (0..layers.len()).filter(|&i| layers[i].name.ends_with(&tail)).collect();
     match matching.as_slice() {
         [i] => Ok(*i),
-        [] => Err(ErrorKind::NoSuchSelection(format!("no layer named '{asked}' (layers: {})", list(layers)))),
+        [] => Err(FileErrorKind::NoSuchSelection(format!("no layer named '{asked}' (layers: {})", list(layers)))),
         several => {
             let names: Vec<&str> = several.iter().map(|&i| layers[i].name.as_str()).collect();
-            Err(ErrorKind::NoSuchSelection(format!("layer '{asked}' is ambiguous: {}", names.join(", "))))
+            Err(FileErrorKind::NoSuchSelection(format!("layer '{asked}' is ambiguous: {}", names.join(", "))))
         }
     }
 }
@@ -234,7 +234,7 @@ mod tests {
         "ViewLayer.Normal.Z",
     ];
 
-    fn chosen(list: &[&str], asked: Option<&str>) -> Result<(String, Vec<String>, Reason), ErrorKind> {
+    fn chosen(list: &[&str], asked: Option<&str>) -> Result<(String, Vec<String>, Reason), FileErrorKind> {
         let l = layers(&names(list));
         choose(&l, asked).map(|(i, p, r)| (l[i].name.clone(), p.names(), r))
     }

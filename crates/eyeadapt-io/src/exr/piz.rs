@@ -5,7 +5,7 @@
 //! there); this one decodes from a 64-bit window through a 16 K-entry table of plain integers. Its output is the crate's,
 //! bit for bit (tests below, on every PIZ file of the test data), and a damaged block is an error, never a panic.
 
-use crate::error::{invalid, ErrorKind};
+use crate::error::{invalid, FileErrorKind};
 
 /// Values per 16-bit word.
 const VALUES: usize = 1 << 16;
@@ -16,7 +16,7 @@ const BITMAP_BYTES: usize = VALUES / 8;
 /// Decompress a PIZ block of `width × lines` pixels whose channels (in file order, none subsampled) hold `words[c]`
 /// 16-bit words a sample (1 for half, 2 for float and uint), into OpenEXR's layout: line by line, each channel's
 /// samples of the line, little-endian.
-pub(super) fn decompress(data: &[u8], width: usize, lines: usize, words: &[usize]) -> Result<Vec<u8>, ErrorKind> {
+pub(super) fn decompress(data: &[u8], width: usize, lines: usize, words: &[usize]) -> Result<Vec<u8>, FileErrorKind> {
     let damaged = |what: &str| invalid(format!("OpenEXR: damaged PIZ block ({what})"));
     let per_line = words.iter().try_fold(0usize, |sum, w| sum.checked_add(w.checked_mul(width)?));
     let total = per_line.and_then(|n| n.checked_mul(lines)).ok_or_else(|| damaged("size"))?;

@@ -16,7 +16,7 @@
 
 use super::b44;
 use super::block::ChannelLayout;
-use crate::error::{invalid, ErrorKind};
+use crate::error::{invalid, FileErrorKind};
 use exr::compression::Compression;
 use exr::meta::attribute::{IntegerBounds, SampleType};
 use exr::meta::header::Header;
@@ -46,22 +46,22 @@ pub(super) fn is_subsampled(header: &Header) -> bool {
     header.channels.list.iter().any(|c| c.sampling.x() != 1 || c.sampling.y() != 1)
 }
 
-fn io_error(e: std::io::Error) -> ErrorKind {
+fn io_error(e: std::io::Error) -> FileErrorKind {
     if e.kind() == std::io::ErrorKind::UnexpectedEof {
         invalid("OpenEXR: the file ends inside its headers or chunks")
     } else {
-        ErrorKind::Io(e)
+        FileErrorKind::Io(e)
     }
 }
 
-fn read_array<const N: usize>(r: &mut impl Read) -> Result<[u8; N], ErrorKind> {
+fn read_array<const N: usize>(r: &mut impl Read) -> Result<[u8; N], FileErrorKind> {
     let mut b = [0u8; N];
     r.read_exact(&mut b).map_err(io_error)?;
     Ok(b)
 }
 
 /// Skip a NUL-terminated attribute name or type name (at most 255 bytes); returns its length.
-fn skip_name(r: &mut impl Read) -> Result<usize, ErrorKind> {
+fn skip_name(r: &mut impl Read) -> Result<usize, FileErrorKind> {
     for n in 0..256 {
         if read_array::<1>(r)?[0] == 0 {
             return Ok(n);
@@ -73,7 +73,7 @@ fn skip_name(r: &mut impl Read) -> Result<usize, ErrorKind> {
 /// Where the offset tables start: after the magic number and version field (8 bytes) and the headers, each a list
 /// of attributes (`name\0 type\0 i32 size, value`) ended by an empty name; a multi-part file ends its headers with
 /// one more empty name.
-fn offset_tables_start(f: &mut BufReader<File>, len: u64, multipart: bool) -> Result<u64, ErrorKind> {
+fn offset_tables_start(f: &mut BufReader<File>, len: u64, multipart: bool) -> Result<u64, FileErrorKind> {
     f.seek(SeekFrom::Start(8))?;
     loop {
         while skip_name(f)? > 0 {
@@ -95,7 +95,7 @@ fn offset_tables_start(f: &mut BufReader<File>, len: u64, multipart: bool) -> Re
 /// Check that every channel's sampling divides the data window (OpenEXR requires it: `ImfHeader.cpp`,
 /// `sanityCheck`), so that relative and absolute line parities agree and every line has `width / x_sampling`
 /// samples.
-fn check_sampling(header: &Header) -> Result<(), ErrorKind> {
+fn check_sampling(header: &Header) -> Result<(), FileErrorKind> {
     let origin = header.own_attributes.layer_position;
     let size = header.layer_size;
     for c in &header.channels.list {
@@ -145,7 +145,7 @@ fn split_lines(
     y0: usize,
     lines: usize,
     little: bool,
-) -> Result<Vec<Vec<f32>>, ErrorKind> {
+) -> Result<Vec<Vec<f32>>, FileErrorKind> {
     let mut out: Vec<Vec<f32>> = layout.iter().map(|c| Vec::with_capacity(c.width * c.height)).collect();
     let mut rest = bytes;
     for y in y0..y0 + lines {
@@ -179,7 +179,7 @@ fn decode_block(
     y0: usize,
     lines: usize,
     layout: &[ChannelLayout],
-) -> Result<Vec<Vec<f32>>, ErrorKind> {
+) -> Result<Vec<Vec<f32>>, FileErrorKind> {
     let raw: usize = layout.iter().map(ChannelLayout::bytes).sum();
     if data.len() == raw {
         // Stored raw: no compression, or compression that did not make the block smaller.
@@ -189,14 +189,16 @@ fn decode_block(
     match compression {
         Compression::Uncompressed => Err(invalid("OpenEXR: uncompressed block of the wrong size")),
         Compression::B44 | Compression::B44A => b44::decode(&data, layout),
-        Compression::PIZ if layout.iter().any(|c| !lines.is_multiple_of(c.y_sampling)) => Err(ErrorKind::Unsupported(
-            "OpenEXR PIZ blocks whose line count the channels' y sampling does not divide".into(),
-        )),
+        Compression::PIZ if layout.iter().any(|c| !lines.is_multiple_of(c.y_sampling)) => {
+            Err(FileErrorKind::Unsupported(
+                "OpenEXR PIZ blocks whose line count the channels' y sampling does not divide".into(),
+            ))
+        }
         _ => {
             let width = scratch.layer_size.width();
             let area = width * lines;
             if !raw.is_multiple_of(area) {
-                return Err(ErrorKind::Unsupported(format!("OpenEXR {compression} with this channel subsampling")));
+                return Err(FileErrorKind::Unsupported(format!("OpenEXR {compression} with this channel subsampling")));
             }
             // The decompressors expect `pixels × bytes_per_pixel` bytes; this makes that the block's real size.
             scratch.channels.bytes_per_pixel = raw / area;
@@ -214,13 +216,13 @@ fn decode_block(
 
 /// Read the channels `wanted` (indices into the part's channel list) of scan-line part `part`, each at its own
 /// resolution.
-pub(super) fn read(path: &Path, meta: &MetaData, part: usize, wanted: &[usize]) -> Result<Vec<Samples>, ErrorKind> {
+pub(super) fn read(path: &Path, meta: &MetaData, part: usize, wanted: &[usize]) -> Result<Vec<Samples>, FileErrorKind> {
     let header = meta.headers.get(part).ok_or_else(|| invalid("OpenEXR: no such part"))?;
     if header.deep {
-        return Err(ErrorKind::Unsupported("deep data".into()));
+        return Err(FileErrorKind::Unsupported("deep data".into()));
     }
     if header.blocks != BlockDescription::ScanLines {
-        return Err(ErrorKind::Unsupported("OpenEXR subsampled channels in a tiled part".into()));
+        return Err(FileErrorKind::Unsupported("OpenEXR subsampled channels in a tiled part".into()));
     }
     check_sampling(header)?;
     let height = header.layer_size.height();
@@ -310,7 +312,7 @@ mod tests {
     use super::*;
     use crate::test_data::{data, files};
 
-    fn read_all(path: &Path) -> Result<Vec<Samples>, ErrorKind> {
+    fn read_all(path: &Path) -> Result<Vec<Samples>, FileErrorKind> {
         let meta = MetaData::read_from_file(path, false).map_err(super::super::exr_error)?;
         let wanted: Vec<usize> = (0..meta.headers[0].channels.list.len()).collect();
         read(path, &meta, 0, &wanted)
@@ -414,7 +416,10 @@ mod tests {
                 bytes[table + 8 * j..table + 8 * j + 8].copy_from_slice(&offset.to_le_bytes());
                 std::fs::write(&path, &bytes).unwrap();
                 let e = read_all(&path).expect_err("a damaged offset table");
-                assert!(matches!(e, ErrorKind::Invalid(_)) && e.to_string().contains(why), "{name}: entry {j}: {e}");
+                assert!(
+                    matches!(e, FileErrorKind::Invalid(_)) && e.to_string().contains(why),
+                    "{name}: entry {j}: {e}"
+                );
             }
         }
     }
