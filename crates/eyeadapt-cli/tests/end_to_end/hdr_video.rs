@@ -214,3 +214,57 @@ fn a_frame_rate_rav1e_cannot_tile_is_an_error_naming_the_video_not_a_crash() {
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert!(left.is_empty(), "nothing left behind: {left:?}");
 }
+
+#[test]
+fn ffmpeg_decodes_the_embedded_pq_video_to_the_pq_png_of_the_same_frame() {
+    // One frame of the example through `sequence --hdr pq`, as an AV1 MP4 (the embedded encoder) and as a 16-bit PQ
+    // PNG: the luma plane ffmpeg decodes from the video against the luma of the PNG's R'G'B' (BT.2020
+    // non-constant luminance, 10-bit narrow range: 64 + 876 Y'). A wrong matrix or range in the encoder shifts the
+    // codes by tens; the lossy AV1 coding scatters them by a few around no shift (measured: mean 0.03, median 3.6).
+    // The luma plane, not ffmpeg's conversion back to R'G'B', whose own rounding moves every code by about -1.6.
+    let dir = tempfile::tempdir().unwrap();
+    let (video, png_pattern) = (dir.path().join("pq.mp4"), dir.path().join("f%02d.png"));
+    let o = sequence(1, &video, &["--hdr", "pq", "--encoder", "embedded"], None);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let o = sequence(1, &png_pattern, &["--hdr", "pq"], None);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let Ok(out) = Command::new("ffmpeg")
+        .args(["-v", "error", "-i"])
+        .arg(&video)
+        .args(["-frames:v", "1", "-f", "rawvideo", "-pix_fmt", "yuv420p10le", "-"])
+        .output()
+    else {
+        common::unavailable("the HDR video decoded", "ffmpeg (Debian's)");
+        return;
+    };
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let frame = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "png"))
+        .unwrap();
+    let mut reader =
+        png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&frame).unwrap())).read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    let signal = |c: &[u8]| f64::from(u16::from_be_bytes([c[0], c[1]])) / 65535.0;
+    let luma: Vec<f64> = buf
+        .chunks_exact(6)
+        .map(|p| 64.0 + 876.0 * (0.2627 * signal(&p[0..2]) + 0.6780 * signal(&p[2..4]) + 0.0593 * signal(&p[4..6])))
+        .collect();
+    // The video's frame is padded to even sides: its luma plane is the first (w + w % 2) × (h + h % 2) codes.
+    let (w, h) = (info.width as usize, info.height as usize);
+    let video_w = w + w % 2;
+    let decoded = |x: usize, y: usize| {
+        f64::from(u16::from_le_bytes([out.stdout[2 * (y * video_w + x)], out.stdout[2 * (y * video_w + x) + 1]]))
+    };
+    let diff: Vec<f64> =
+        (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| decoded(x, y) - luma[y * w + x]).collect();
+    let shift = diff.iter().sum::<f64>() / diff.len() as f64;
+    let mut abs: Vec<f64> = diff.iter().map(|s| s.abs()).collect();
+    abs.sort_by(f64::total_cmp);
+    let median = abs[abs.len() / 2];
+    assert!(shift.abs() <= 0.5, "the decoded luma is shifted by {shift:.2} codes on average");
+    assert!(median <= 6.0, "median {median:.2} luma codes from the PNG's");
+}
