@@ -396,6 +396,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_paper_base_blends_cones_and_rods_by_the_mesopic_factor_by_hand() {
+        // Cones: 10 * 2 / 4 = 5 cd/m²; rods: 10 * 3 / 1 = 30; a quarter cones: 0.25 * 5 + 0.75 * 30 = 23.75.
+        assert!((paper_base(2.0, 3.0, 4.0, 1.0, 0.25, 10.0) - 23.75).abs() < 1e-5);
+        assert!((paper_base(2.0, 3.0, 4.0, 1.0, 1.0, 10.0) - 5.0).abs() < 1e-6, "photopic: the cones alone");
+        assert!((paper_base(2.0, 3.0, 4.0, 1.0, 0.0, 10.0) - 30.0).abs() < 1e-5, "scotopic: the rods alone");
+    }
+
+    #[test]
+    fn a_display_is_valid_only_with_a_positive_finite_adaptation_and_peak_and_a_knee_inside_0_1() {
+        let d = DisplayViewer::default();
+        assert!(d.validate().is_ok());
+        for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert!(DisplayViewer { adaptation: bad, ..d }.validate().is_err(), "adaptation {bad}");
+            assert!(DisplayViewer { peak: bad, ..d }.validate().is_err(), "peak {bad}");
+        }
+        for bad in [0.0, 1.0, -0.5, 1.5, f32::NAN] {
+            assert!(DisplayViewer { knee: bad, ..d }.validate().is_err(), "knee {bad}");
+        }
+        for good in [1e-3, 1e4] {
+            assert!(DisplayViewer { adaptation: good, peak: good, knee: 0.999, ..d }.validate().is_ok(), "{good}");
+        }
+    }
+
+    #[test]
     fn shoulder_is_smooth_and_bounded() {
         let k = 0.6;
         assert_eq!(shoulder(0.5, k), 0.5);
