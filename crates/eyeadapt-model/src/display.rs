@@ -404,6 +404,16 @@ mod tests {
     }
 
     #[test]
+    fn a_frame_to_sdr_is_each_pixel_to_sdr() {
+        // Pixels below, at and above the knee and the peak, on more rows than one task's run.
+        let d = DisplayViewer::default();
+        let pixels: Vec<[f32; 3]> = (0..3 * 4096).map(|i| [(i % 250) as f32, 0.5 * (i % 97) as f32, 300.0]).collect();
+        let expected: Vec<[f32; 3]> = pixels.iter().map(|&p| d.to_sdr(p)).collect();
+        let frame = Frame::new(64, 3 * 64, pixels).unwrap();
+        assert_eq!(d.frame_to_sdr(frame), expected);
+    }
+
+    #[test]
     fn a_display_is_valid_only_with_a_positive_finite_adaptation_and_peak_and_a_knee_inside_0_1() {
         let d = DisplayViewer::default();
         assert!(d.validate().is_ok());
