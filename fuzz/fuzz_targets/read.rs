@@ -1,6 +1,6 @@
 //! `eyeadapt_io::read` on arbitrary bytes in a file: the sniffing, the four readers (OpenEXR: the `exr` crate's
 //! blocks and our own PIZ decoder, luminance/chroma scan-line reader, B44 decoder and chroma reconstruction; TIFF:
-//! our tag checks and the `tiff` crate's decoder), the sanitizing and the conversion to the working space. The first byte chooses the options: bit 0 the data window
+//! our tag checks and the `tiff` crate's decoder; JPEG XL: jxl-oxide and our colour-encoding checks), the sanitizing and the conversion to the working space. The first byte chooses the options: bit 0 the data window
 //! (`--crop data`), bit 1 a second read of one part by name, bit 2 a third of one view by name (bits 3-7 pick
 //! which).
 

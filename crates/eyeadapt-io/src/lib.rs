@@ -37,6 +37,7 @@ pub mod avif;
 mod error;
 pub mod exr;
 pub mod hdr_png;
+pub mod jxl;
 mod limits;
 pub mod pfm;
 pub mod repair;
@@ -149,6 +150,9 @@ enum Kind {
     Tiff,
     /// PNG: HDR if its cICP chunk says PQ or HLG ([`hdr_png::decode_png`]), else refused.
     Png,
+    /// JPEG XL, a bare codestream or in its container: HDR if its colour encoding says PQ, HLG or linear
+    /// ([`jxl::decode`]), else refused.
+    Jxl,
 }
 
 /// The name of an SDR (display-referred) image format by its magic bytes, for a clear refusal.
@@ -169,6 +173,8 @@ fn sniff(head: &[u8]) -> Option<Kind> {
         Some(Kind::Tiff)
     } else if head.starts_with(b"\x89PNG") {
         Some(Kind::Png)
+    } else if head.starts_with(&[0xff, 0x0a]) || head.starts_with(b"\0\0\0\x0cJXL ") {
+        Some(Kind::Jxl)
     } else {
         None
     }
@@ -218,25 +224,31 @@ fn probe(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result<
             Ok((reader.info().width as usize, reader.info().height as usize))
         }
         Kind::Exr => exr::probe_size(path, select(options)),
+        Kind::Jxl => jxl::probe_size(&head()?),
     }
 }
 
 /// The file's format from its first bytes; a selection only OpenEXR has is refused for the others.
 fn kind_of(path: &Path, options: &ReadOptions) -> Result<Kind> {
     let err = |k: FileErrorKind| Error::new(path, k);
-    let mut head = [0u8; 4];
-    {
+    // Eight bytes: the JPEG XL container's signature box is the longest magic.
+    let mut head = [0u8; 8];
+    let n = {
         use std::io::Read;
-        let mut f = std::fs::File::open(path).map_err(|e| err(e.into()))?;
-        let n = f.read(&mut head).map_err(|e| err(e.into()))?;
-        if n < 2 {
-            return Err(err(error::invalid("empty or tiny file")));
-        }
+        let f = std::fs::File::open(path).map_err(|e| err(e.into()))?;
+        let mut read = Vec::with_capacity(8);
+        f.take(8).read_to_end(&mut read).map_err(|e| err(e.into()))?;
+        head[..read.len()].copy_from_slice(&read);
+        read.len()
+    };
+    if n < 2 {
+        return Err(err(error::invalid("empty or tiny file")));
     }
-    let kind = sniff(&head).ok_or_else(|| {
-        err(match sdr_format(&head) {
+    let head = &head[..n];
+    let kind = sniff(head).ok_or_else(|| {
+        err(match sdr_format(head) {
             Some(name) => error::not_hdr(&format!("a {name} image")),
-            None => error::invalid("not a Radiance RGBE, OpenEXR, PFM, TIFF or PNG file (unknown magic)"),
+            None => error::invalid("not a Radiance RGBE, OpenEXR, PFM, TIFF, PNG or JPEG XL file (unknown magic)"),
         })
     })?;
     if !matches!(kind, Kind::Exr) {
@@ -352,6 +364,25 @@ fn decode(path: &Path, kind: Kind, options: &ReadOptions) -> std::result::Result
                 height: p.height,
                 pixels: p.pixels,
                 primaries: Some(p.primaries),
+                primaries_note: "",
+                xyz: None,
+                info,
+            }
+        }
+        Kind::Jxl => {
+            let j = jxl::decode(&std::fs::read(path)?, &options.limits)?;
+            info.format = format!("JPEG XL ({}, {})", j.layout, j.light.name());
+            match j.light {
+                jxl::Light::Display(t) => info.calibration.transfer_function = Some(t.name()),
+                jxl::Light::Linear { intensity_target } => {
+                    info.calibration.jxl_intensity_target = Some(intensity_target)
+                }
+            }
+            Raw {
+                width: j.width,
+                height: j.height,
+                pixels: j.pixels,
+                primaries: Some(j.primaries),
                 primaries_note: "",
                 xyz: None,
                 info,

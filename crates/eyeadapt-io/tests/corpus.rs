@@ -1,5 +1,5 @@
 //! The repository's corpus `testdata/` (what a clone without `../shared/data` tests on) still holds a readable file
-//! of every reader, codec and layout, the broken files and the sequence the tests need, stays small, and has every
+//! of every reader, codec and layout (JPEG XL's linear, PQ and HLG among them), the broken files and the sequence the tests need, stays small, and has every
 //! file's source and licence in its `SOURCES.md`.
 
 use eyeadapt_test_data as test_data;
@@ -51,6 +51,9 @@ fn features(path: &Path, image: &eyeadapt_io::HdrImage) -> Vec<String> {
             }
         }
     }
+    if let Some(rest) = format.strip_prefix("JPEG XL (") {
+        out.push(format!("jxl {}", rest.rsplit(", ").next().unwrap().trim_end_matches(')').split(' ').next().unwrap()));
+    }
     if info.sanitized.nan + info.sanitized.infinite > 0 {
         out.push("NaN or Inf pixels".into());
     }
@@ -63,8 +66,8 @@ fn the_corpus_holds_every_reader_codec_and_layout() {
     let (mut have, mut broken_exr, mut truncated_rgbe) = (BTreeSet::new(), 0, 0);
     for path in test_data::all_files(&dir) {
         let name = path.strip_prefix(&dir).unwrap().display().to_string();
-        if name == "SOURCES.md" || name.ends_with(".py") {
-            continue; // the sources, and the script that made the TIFF fixtures
+        if name == "SOURCES.md" || name.ends_with(".py") || name.ends_with(".sh") {
+            continue; // the sources, and the scripts that made the TIFF and JPEG XL fixtures
         }
         match eyeadapt_io::read(&path, &Default::default()) {
             Ok(image) => have.extend(features(&path, &image)),
@@ -82,6 +85,13 @@ fn the_corpus_holds_every_reader_codec_and_layout() {
             // Refused on purpose: an 8-bit TIFF holds display values, LogLuv has no maintained decoder.
             Err(e) if name == "tiff/grey_u8.tif" => {
                 assert!(matches!(e.kind, eyeadapt_io::FileErrorKind::NotHdr(_)), "{e}")
+            }
+            // Refused on purpose: an SDR JPEG XL, and a lossy PQ one its decoder would clip (no intensity_target).
+            Err(e) if name == "jxl/sdr.jxl" => {
+                assert!(matches!(e.kind, eyeadapt_io::FileErrorKind::NotHdr(_)), "{e}")
+            }
+            Err(e) if name == "jxl/pq_no_target.jxl" => {
+                assert!(matches!(e.kind, eyeadapt_io::FileErrorKind::Unsupported(_)), "{e}")
             }
             Err(e) if name.contains("logluv") => {
                 assert!(matches!(e.kind, eyeadapt_io::FileErrorKind::Unsupported(_)), "{e}")
@@ -121,6 +131,9 @@ fn the_corpus_holds_every_reader_codec_and_layout() {
         "tiff big-endian",
         "tiff BigTIFF",
         "tiff floating-point predictor",
+        "jxl linear",
+        "jxl PQ",
+        "jxl HLG",
         "NaN or Inf pixels",
     ];
     let missing: Vec<&str> = want.iter().copied().filter(|w| !have.contains(*w)).collect();

@@ -64,6 +64,8 @@ pub struct FileCalibration {
     pub rgbe_exposure: Option<f64>,
     /// OpenEXR `whiteLuminance`: cd/m² of RGB (1, 1, 1).
     pub exr_white_luminance: Option<f32>,
+    /// A linear JPEG XL's `intensity_target`: cd/m² of 1.0 (libjxl's convention; 255 when the file gives none).
+    pub jxl_intensity_target: Option<f32>,
     /// The file's values are display light in cd/m², by its transfer function (PQ is absolute; HLG is read for its
     /// 1000 cd/m² reference display), named here: the scale is 1.
     pub transfer_function: Option<&'static str>,
@@ -81,6 +83,8 @@ pub enum CalibrationSource {
     RgbeExposure,
     /// OpenEXR `whiteLuminance` attribute.
     ExrWhiteLuminance,
+    /// A linear JPEG XL's `intensity_target`.
+    JxlIntensityTarget,
     /// The transfer function of an HDR display file (PQ, HLG): cd/m² already.
     TransferFunction,
     /// 179 cd/m² per unit (Radiance's convention).
@@ -94,6 +98,7 @@ impl std::fmt::Display for CalibrationSource {
             Self::UserSceneLuminance => "--scene-luminance",
             Self::RgbeExposure => "RGBE EXPOSURE header (179 / exposure)",
             Self::ExrWhiteLuminance => "EXR whiteLuminance attribute",
+            Self::JxlIntensityTarget => "JPEG XL intensity_target (cd/m² of 1.0)",
             Self::TransferFunction => "the file's PQ or HLG transfer function (cd/m²)",
             Self::Default => "default (Radiance's 179 lm/W)",
         })
@@ -147,6 +152,9 @@ pub fn resolve(user: UserCalibration, file: FileCalibration, frame: &Frame) -> R
     if let Some(w) = file.exr_white_luminance.filter(|w| positive(f64::from(*w))) {
         return Ok(Calibration { scale: w, source: CalibrationSource::ExrWhiteLuminance });
     }
+    if let Some(t) = file.jxl_intensity_target.filter(|t| positive(f64::from(*t))) {
+        return Ok(Calibration { scale: t, source: CalibrationSource::JxlIntensityTarget });
+    }
     Ok(Calibration { scale: RADIANCE_EFFICACY, source: CalibrationSource::Default })
 }
 
@@ -171,6 +179,9 @@ mod tests {
         assert_eq!((r.scale, r.source), (80.0, CalibrationSource::ExrWhiteLuminance));
         let r = resolve(UserCalibration::None, FileCalibration::default(), &f).unwrap();
         assert_eq!((r.scale, r.source), (179.0, CalibrationSource::Default));
+        let jxl = FileCalibration { jxl_intensity_target: Some(255.0), ..Default::default() };
+        let r = resolve(UserCalibration::None, jxl, &f).unwrap();
+        assert_eq!((r.scale, r.source), (255.0, CalibrationSource::JxlIntensityTarget));
         let pq = FileCalibration { transfer_function: Some("PQ"), ..Default::default() };
         let r = resolve(UserCalibration::None, pq, &f).unwrap();
         assert_eq!((r.scale, r.source), (1.0, CalibrationSource::TransferFunction));

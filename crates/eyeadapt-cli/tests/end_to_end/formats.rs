@@ -409,3 +409,35 @@ fn part_and_view_are_refused_on_a_tiff() {
         assert!(err.contains(&format!("{flag} is for OpenEXR files")), "{err}");
     }
 }
+
+#[test]
+fn map_of_a_linear_jpeg_xl_by_cjxl_is_map_of_its_exr_within_a_few_codes_and_info_names_it() {
+    // The corpus's jxl/ (whatever the root): linear.jxl is garden.exr through cjxl (lossy, distance 1). Measured:
+    // a mean of 2 codes between the two pictures (8 at the 99th percentile), the codec's error carried through.
+    let dir = tempfile::tempdir().unwrap();
+    let jxl_dir = common::corpus().join("jxl");
+    let (jxl, exr) = (jxl_dir.join("linear.jxl"), jxl_dir.join("garden.exr"));
+    let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
+    for (input, output) in [(&jxl, &a), (&exr, &b)] {
+        let o = common::run(&["map", input.to_str().unwrap(), "-o", output.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+    }
+    let (pa, pb) = (image::open(&a).unwrap().to_rgb8(), image::open(&b).unwrap().to_rgb8());
+    let diff: f64 = pa.as_raw().iter().zip(pb.as_raw()).map(|(x, y)| f64::from(x.abs_diff(*y))).sum::<f64>()
+        / pa.as_raw().len() as f64;
+    assert!(diff < 3.0, "mean {diff:.2} codes apart");
+    let o = common::run(&["info", jxl.to_str().unwrap()]);
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("JPEG XL (32-bit float, lossy (XYB), linear)"), "{said}");
+    assert!(said.contains("JPEG XL intensity_target (cd/m² of 1.0) = 179 cd/m² per unit"), "{said}");
+    for (name, kind) in [("sdr.jxl", "not an HDR file"), ("pq_no_target.jxl", "djxl")] {
+        let o = common::run(&[
+            "map",
+            jxl_dir.join(name).to_str().unwrap(),
+            "-o",
+            dir.path().join("c.png").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{name}");
+        assert!(common::stderr(&o).contains(kind), "{name}: {}", common::stderr(&o));
+    }
+}
