@@ -414,6 +414,20 @@ mod tests {
     }
 
     #[test]
+    fn a_tinted_pixel_by_hand_and_an_hdr_run_is_each_pixel_to_hdr() {
+        // Cones: 0.5 * 10 / 4 = 1.25 per unit of RGB; rods: 0.5 * 10 * 3 / 1 = 15, drawn in (0.5, 1, 2).
+        let p = display_pixel_tinted([2.0, 4.0, 8.0], 3.0, 4.0, 1.0, 0.5, 10.0, [0.5, 1.0, 2.0]);
+        for (got, want) in p.iter().zip([2.5 + 7.5, 5.0 + 15.0, 10.0 + 30.0]) {
+            assert!((got - want).abs() < 1e-4, "{p:?}");
+        }
+        let hdr = HdrDisplay::bt2020(DisplayViewer::hdr());
+        let pixels: Vec<[f32; 3]> = (0..300).map(|i| [i as f32 * 7.0, 50.0, i as f32]).collect();
+        let mut run = pixels.clone();
+        hdr.run_to_hdr(&mut run);
+        assert_eq!(run, pixels.iter().map(|&p| hdr.to_hdr(p)).collect::<Vec<_>>());
+    }
+
+    #[test]
     fn a_display_is_valid_only_with_a_positive_finite_adaptation_and_peak_and_a_knee_inside_0_1() {
         let d = DisplayViewer::default();
         assert!(d.validate().is_ok());

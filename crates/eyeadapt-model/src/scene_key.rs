@@ -98,6 +98,22 @@ mod tests {
     }
 
     #[test]
+    fn the_highlight_is_the_brightest_shares_lower_end_and_the_brightest_bin_holds_any_light() {
+        // 100 pixels: 1 at 10⁴ cd/m², 2 at 10³, 97 at 10. The brightest 1.5% (1.5 pixels) reach into the two at 10³:
+        // the highlight is 10³, not the single brightest pixel.
+        let mut light = SceneLight::default();
+        for l in [1e4f32].iter().chain(&[1e3; 2]).chain(&[10.0; 97]) {
+            light.add(l.ln(), l.ln());
+        }
+        let h = light.highlight();
+        assert!(h >= 1e3 && h < 1e3 * 1.04, "{h}");
+        // Light beyond the histogram's span (a 10⁹ cd/m² sun) counts in its top bin, without a fault.
+        let mut sun = SceneLight::default();
+        sun.add(1e9f32.ln(), 1e9f32.ln());
+        assert!((sun.highlight() / (LN_LOW + LN_SPAN).exp() - 1.0).abs() < 1e-5, "{}", sun.highlight());
+    }
+
+    #[test]
     fn a_scene_without_light_has_no_highlight_and_a_key_of_one() {
         let none = SceneLight::default();
         assert_eq!(none.highlight(), 0.0);
