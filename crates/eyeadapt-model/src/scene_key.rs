@@ -106,7 +106,7 @@ mod tests {
             light.add(l.ln(), l.ln());
         }
         let h = light.highlight();
-        assert!(h >= 1e3 && h < 1e3 * 1.04, "{h}");
+        assert!((1e3..1e3 * 1.04).contains(&h), "{h}");
         // Light beyond the histogram's span (a 10⁹ cd/m² sun) counts in its top bin, without a fault.
         let mut sun = SceneLight::default();
         sun.add(1e9f32.ln(), 1e9f32.ln());
