@@ -411,7 +411,7 @@ impl HdrArg {
 pub enum StageArg {
     /// The display's viewer adapted to the picture: the base around the scene's key, towards the display's white.
     Adapted,
-    /// As adapted, lowered where the scene's brightest 2% would show above the shoulder's knee (daylight scenes).
+    /// As adapted, lowered where the scene's brightest 1.5% would show above the shoulder's knee (daylight scenes).
     Anchored,
     /// The printed chain alone (Eq. 12-13 with one global sigma_disp; betas 5.83 cones, 2.0 rods).
     Paper,

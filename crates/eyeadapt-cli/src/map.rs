@@ -382,7 +382,7 @@ fn stage_text(stage: eyeadapt_model::display::Stage) -> &'static str {
     match stage {
         eyeadapt_model::display::Stage::Paper => "paper (Eq. 12-13 alone, betas 5.83 cones / 2.0 rods)",
         eyeadapt_model::display::Stage::Anchored => {
-            "anchored (the display's viewer adapted to the picture, its brightest 2% at most at the shoulder's knee: \
+            "anchored (the display's viewer adapted to the picture, its brightest 1.5% at most at the shoulder's knee: \
               daylight scenes out of the shoulder; the default is adapted)"
         }
         _ => {

@@ -75,7 +75,7 @@ pub enum Stage {
     #[default]
     Adapted,
     /// [`Stage::Adapted`] anchored to the display's white (the highest-luminance rule of Gilchrist et al. 1999):
-    /// where the adapted stage would show the scene's brightest 2% ([`crate::scene_key::HIGHLIGHT_SHARE`]) above the
+    /// where the adapted stage would show the scene's brightest 1.5% ([`crate::scene_key::HIGHLIGHT_SHARE`]) above the
     /// shoulder's knee, the whole picture is lowered until they sit at the knee; a dimmer picture is left as it is.
     /// For daylight scenes, which the adapted stage shows with a third of their pixels in the shoulder
     /// (docs/model.md §13, "Daylight").

@@ -288,7 +288,7 @@ impl StaticOperator {
     }
 
     /// The display stage's constants for `scene` (cd/m²; docs/model.md §13): the scene's key, the log-averages of
-    /// its photopic and scotopic luminance over the pixels that have light, and its highlights (the brightest 2%,
+    /// its photopic and scotopic luminance over the pixels that have light, and its highlights (the brightest 1.5%,
     /// for [`display::Stage::Anchored`]), each shown by the paper's chain (Eq. 4, 11-13) as a uniform field to an
     /// eye adapted to it.
     pub fn picture_key(&self, scene: &Frame) -> display::PictureKey {

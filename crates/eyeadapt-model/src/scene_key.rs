@@ -6,7 +6,7 @@
 const BINS_PER_LN: f32 = 32.0;
 /// The histogram spans `ln` luminance from this ...
 const LN_LOW: f32 = -14.0; // ln 1e-6, the luminance floor
-/// ... over this many units (to `ln` 1.3e7 cd/m², beyond any scene's light).
+/// ... over this many units, to 8.9e6 cd/m² (`e^16`); brighter light counts in the top bin.
 const LN_SPAN: f32 = 30.0;
 const BINS: usize = (LN_SPAN * BINS_PER_LN) as usize;
 
