@@ -296,10 +296,11 @@ impl StaticOperator {
             return display::PictureKey::PAPER;
         }
         let floor = local::LUMINANCE_FLOOR;
-        // Sums and histograms per fixed chunk in parallel, then over the chunks in order: the same for any thread
+        let anchored = self.display.stage == display::Stage::Anchored;
+        // Sums (and histograms) per fixed chunk in parallel, then over the chunks in order: the same for any thread
         // count.
         let chunks = schedule::chunk_folds(scene.pixels(), |chunk| {
-            let mut light = SceneLight::default();
+            let mut light = SceneLight::new(anchored);
             for &p in chunk {
                 let y = colour::photopic(p);
                 if y > 0.0 {
@@ -309,15 +310,17 @@ impl StaticOperator {
             }
             light
         });
-        let light = chunks.into_iter().fold(SceneLight::default(), SceneLight::merge);
+        let light = chunks.into_iter().fold(SceneLight::new(anchored), SceneLight::merge);
         let (key_cone, key_rod) = light.key(floor);
         let shown = |cone: f32, rod: f32| {
             let [sigma_cone, sigma_rod, mes] = self.adapted(cone, rod);
             display::paper_base(cone, rod, sigma_cone, sigma_rod, mes, self.display.sigma())
         };
-        let high_cone = light.highlight().max(key_cone);
         let paper = shown(key_cone, key_rod);
-        let paper_high = shown(high_cone, key_rod * high_cone / key_cone);
+        let paper_high = light.highlight().map_or(paper, |h| {
+            let high_cone = h.max(key_cone);
+            shown(high_cone, key_rod * high_cone / key_cone)
+        });
         self.display.key(paper, paper_high)
     }
 
