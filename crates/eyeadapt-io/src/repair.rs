@@ -117,22 +117,28 @@ fn fill_dropouts(pixels: &mut [[f32; 3]], width: usize) -> usize {
     let found: Vec<(usize, [f32; 3])> = (1..height - 1)
         .into_par_iter()
         .flat_map_iter(|row| {
-            (1..width - 1).filter_map(move |x| {
+            let mut found = Vec::new();
+            // Each pixel's luminance once, carried to the next as its left neighbour's.
+            let mut left = luminance(frame[row * width]);
+            for x in 1..width - 1 {
                 let i = row * width + x;
-                let (y, left) = (luminance(frame[i]), luminance(frame[i - 1]));
+                let y = luminance(frame[i]);
                 // Nearly every pixel stops here: its left neighbour is no source, or the pixel is not far below it.
-                if !(left >= source && y < DROPOUT_DEPTH * left) {
-                    return None;
+                if left >= source && y < DROPOUT_DEPTH * left {
+                    let (mut least, mut sum) = (f32::MAX, [0.0f64; 3]);
+                    for j in
+                        [i - width - 1, i - width, i - width + 1, i - 1, i + 1, i + width - 1, i + width, i + width + 1]
+                    {
+                        least = least.min(luminance(frame[j]));
+                        (0..3).for_each(|c| sum[c] += f64::from(frame[j][c]));
+                    }
+                    if least >= source && y < DROPOUT_DEPTH * least {
+                        found.push((i, sum.map(|s| (s / 8.0) as f32)));
+                    }
                 }
-                let (mut least, mut sum) = (f32::MAX, [0.0f64; 3]);
-                for j in
-                    [i - width - 1, i - width, i - width + 1, i - 1, i + 1, i + width - 1, i + width, i + width + 1]
-                {
-                    least = least.min(luminance(frame[j]));
-                    (0..3).for_each(|c| sum[c] += f64::from(frame[j][c]));
-                }
-                (least >= source && y < DROPOUT_DEPTH * least).then(|| (i, sum.map(|s| (s / 8.0) as f32)))
-            })
+                left = y;
+            }
+            found
         })
         .collect();
     for &(i, p) in &found {
