@@ -29,15 +29,16 @@ impl Muxer {
 
     /// Write the index before the data and move the file to `target`.
     pub fn finish(self, target: &Path) -> Result<()> {
-        let (sps, pps) = self.sets.clone().context("no frame to write")?;
-        let (w, h) = self.file.size;
+        let Muxer { file, sets } = self;
+        let (sps, pps) = sets.context("no frame to write")?;
+        let (w, h) = file.size;
         let avcc = Avcc::new(&sps, &pps).context("the encoder's parameter sets")?;
         let entry = Codec::from(Avc1 {
             visual: Visual { width: w, height: h, ..Default::default() },
             avcc,
             ..Default::default()
         });
-        self.file.finish(target, entry, b"avc1").context("the H.264 video")
+        file.finish(target, entry, b"avc1").context("the H.264 video")
     }
 }
 
