@@ -133,13 +133,8 @@ pub fn decode(bytes: &[u8], limits: &Limits) -> Result<DecodedJxl, FileErrorKind
     limits.check(width, height, 3)?;
     let (light, primaries) = encoding(&probe)?;
     drop(probe);
-    let mut image = JxlImage::builder().read(std::io::Cursor::new(bytes)).map_err(error)?;
-    // Rendered in the header's own encoding, asked for by name: left to choose, the decoder maps a lossy (XYB)
-    // PQ or HLG file to an SDR range (measured: a 710 cd/m² highlight came out at 255).
-    if let ColourEncoding::Enum(e) = &image.image_header().metadata.colour_encoding {
-        let own = e.clone();
-        image.request_color_encoding(own);
-    }
+    // Rendered in the header's own (enumerated) encoding, the decoder's default for such files.
+    let image = JxlImage::builder().read(std::io::Cursor::new(bytes)).map_err(error)?;
     if image.num_loaded_keyframes() == 0 {
         return Err(invalid("JPEG XL: no complete frame (truncated)"));
     }
