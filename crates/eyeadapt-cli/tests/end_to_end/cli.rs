@@ -110,17 +110,7 @@ fn high_range(scene: &eyeadapt_model::Frame) -> bool {
 /// The display luminance of an 8-bit sRGB pixel, as a fraction of the peak.
 fn display_luminance(p: &image::Rgb<u8>) -> f64 {
     let weights = [0.2126, 0.7152, 0.0722];
-    (0..3).map(|i| weights[i] * srgb_linear(p.0[i])).sum()
-}
-
-/// The sRGB code `c` as a linear value in [0, 1] (IEC 61966-2-1).
-fn srgb_linear(c: u8) -> f64 {
-    let v = f64::from(c) / 255.0;
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
-    }
+    (0..3).map(|i| weights[i] * common::srgb_linear(f64::from(p.0[i]))).sum()
 }
 
 /// The stills whose scene fills the display's range less than the display stage's aim says, with the reason.

@@ -177,14 +177,7 @@ fn glare_brightens_the_dark_surround_of_a_bright_window() {
     let tenth = a.len() / 10;
     // Display light, not codes: under the display stage the darkest tenth sits near black, where a code step is a
     // large share of the light, so the rise is measured as a ratio of the mean linear light (sRGB decoded).
-    let light = |v: f64| {
-        let c = v / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let light = common::srgb_linear;
     let rise = |idx: &[usize]| {
         let (before, after): (f64, f64) =
             idx.iter().map(|&i| (light(a[i]), light(b[i]))).fold((0.0, 0.0), |s, v| (s.0 + v.0, s.1 + v.1));

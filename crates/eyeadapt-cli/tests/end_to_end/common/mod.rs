@@ -58,3 +58,13 @@ pub fn run(args: &[&str]) -> Output {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// An 8-bit sRGB code (0-255, or a mean of codes) as a linear value in [0, 1] (IEC 61966-2-1).
+pub fn srgb_linear(code: f64) -> f64 {
+    let v = code / 255.0;
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
